@@ -1,0 +1,7 @@
+# Layers bottom to top (ARCHITECTURE.md); each folder's target links only the layers below.
+add_subdirectory(core)
+add_subdirectory(geometry)
+add_subdirectory(io)
+add_subdirectory(render)
+add_subdirectory(pipeline)
+add_subdirectory(cli)

@@ -1,0 +1,151 @@
+// Runs the real atu executable: exit codes, one-line errors, outputs on disk.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <fstream>
+#include <sys/wait.h>
+
+#include <nlohmann/json.hpp>
+
+#include "atu/core/atomic_file.h"
+#include "atu/core/testing.h"
+#include "atu/io/image_io.h"
+
+namespace atu {
+namespace {
+namespace fs = std::filesystem;
+
+struct CommandResult {
+  int status = -1;
+  std::string out;
+  std::string err;
+};
+
+CommandResult run_atu(const std::string& args, const fs::path& dir) {
+  const fs::path out = dir / "stdout.txt", err = dir / "stderr.txt";
+  const std::string command = std::string(ATU_EXECUTABLE) + " " + args + " >" + out.string() + " 2>" + err.string();
+  CommandResult r;
+  const int raw = std::system(command.c_str());
+  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  r.out = read_file(out, "test");
+  r.err = read_file(err, "test");
+  fs::remove(out);
+  fs::remove(err);
+  return r;
+}
+
+// Lines of stderr that report an error (the log may print progress lines before it).
+int count_error_lines(const std::string& text) {
+  int errors = 0;
+  size_t start = 0;
+  while (start < text.size()) {
+    const size_t end = text.find('\n', start);
+    const std::string line = text.substr(start, end == std::string::npos ? std::string::npos : end - start);
+    if (line.find("error") != std::string::npos) ++errors;
+    if (end == std::string::npos) break;
+    start = end + 1;
+  }
+  return errors;
+}
+
+// The last non-empty line of stderr.
+std::string last_line(const std::string& text) {
+  std::string t = text;
+  while (!t.empty() && t.back() == '\n') t.pop_back();
+  const size_t at = t.rfind('\n');
+  return at == std::string::npos ? t : t.substr(at + 1);
+}
+
+TEST(Cli, HelpAndVersion) {
+  const auto dir = testing::fresh_temp_dir("cli_help");
+  const CommandResult help = run_atu("--help", dir);
+  EXPECT_EQ(help.status, 0);
+  EXPECT_NE(help.out.find("render"), std::string::npos);
+  const CommandResult version = run_atu("--version", dir);
+  EXPECT_EQ(version.status, 0);
+  EXPECT_EQ(version.out.rfind("atu ", 0), 0u) << version.out;
+  for (const char* sub : {"render", "mesh", "mesh info", "demo"}) {
+    const CommandResult r = run_atu(std::string(sub) + " --help", dir);
+    EXPECT_EQ(r.status, 0) << sub;
+    EXPECT_NE(r.out.find("Usage"), std::string::npos) << sub;
+  }
+  EXPECT_NE(run_atu("no-such-command", dir).status, 0);
+  EXPECT_NE(run_atu("", dir).status, 0);
+}
+
+TEST(Cli, RenderWritesTheConditioningFrameInBothOrientations) {
+  const fs::path mesh = testing::assimp_models_dir() / "Collada/human.zae";
+  ATU_REQUIRE_FILE(mesh);
+  const auto dir = testing::fresh_temp_dir("cli_render");
+  const CommandResult portrait = run_atu("render " + mesh.string() + " -o " + (dir / "p.png").string() + " --camera-out " +
+                                   (dir / "cam.json").string() + " --supersample 2",
+                               dir);
+  ASSERT_EQ(portrait.status, 0) << portrait.err;
+  EXPECT_NE(portrait.err.find("up axis"), std::string::npos) << "the up-axis choice is printed";
+  const Image p = io::read_image(dir / "p.png");
+  EXPECT_EQ(p.width, 768);
+  EXPECT_EQ(p.height, 1280);
+  EXPECT_EQ(p.at(0, 0)[0], 255);
+  EXPECT_LT(p.at(384, 640)[0], 250) << "the body covers the image centre";
+
+  const CommandResult landscape = run_atu("render " + mesh.string() + " -o " + (dir / "l.jpg").string() +
+                                    " --width 640 --height 384 --azimuth 90 --supersample 1",
+                                dir);
+  ASSERT_EQ(landscape.status, 0) << landscape.err;
+  EXPECT_EQ(io::read_image(dir / "l.jpg").width, 640);
+
+  // Reusing the camera file reproduces the first render exactly.
+  const CommandResult again = run_atu("render " + mesh.string() + " -o " + (dir / "again.png").string() + " --camera " +
+                                (dir / "cam.json").string() + " --supersample 2",
+                            dir);
+  ASSERT_EQ(again.status, 0) << again.err;
+  EXPECT_EQ(io::read_image(dir / "again.png").pixels, p.pixels);
+}
+
+TEST(Cli, MeshInfoPrintsJson) {
+  const fs::path mesh = testing::assimp_models_dir() / "BLEND/HUMAN.blend";
+  ATU_REQUIRE_FILE(mesh);
+  const auto dir = testing::fresh_temp_dir("cli_info");
+  const CommandResult r = run_atu("mesh info " + mesh.string(), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const nlohmann::json info = nlohmann::json::parse(r.out);
+  EXPECT_GT(info["faces"].get<int>(), 1000);
+  EXPECT_EQ(info["up_axis"], "+z");
+  EXPECT_TRUE(info.contains("watertight"));
+  EXPECT_TRUE(info.contains("components"));
+  EXPECT_EQ(info["bounding_box"]["size"].size(), 3u);
+}
+
+TEST(Cli, BadInputEndsInOneLineNamingTheFile) {
+  const auto dir = testing::fresh_temp_dir("cli_bad");
+  write_file_atomic(dir / "garbage.obj", "v 1 2\nf x y z\n\x01\x02", "test");
+  write_file_atomic(dir / "unknown.abc123", "x", "test");
+  const std::string cases[] = {
+      "render " + (dir / "missing.obj").string() + " -o " + (dir / "a.png").string(),
+      "render " + (dir / "garbage.obj").string() + " -o " + (dir / "a.png").string(),
+      "render " + (dir / "unknown.abc123").string() + " -o " + (dir / "a.png").string(),
+      "mesh info " + (dir / "missing.obj").string(),
+  };
+  for (const std::string& args : cases) {
+    const CommandResult r = run_atu(args, dir);
+    EXPECT_NE(r.status, 0) << args;
+    EXPECT_EQ(count_error_lines(r.err), 1) << r.err;
+    EXPECT_EQ(last_line(r.err).rfind("atu: error: ", 0), 0u) << r.err;
+    EXPECT_FALSE(fs::exists(dir / "a.png"));
+  }
+  const fs::path mesh = testing::assimp_models_dir() / "Collada/human.zae";
+  if (fs::exists(mesh)) {
+    const CommandResult bad_ext = run_atu("render " + mesh.string() + " -o " + (dir / "a.tiff").string(), dir);
+    EXPECT_NE(bad_ext.status, 0);
+    EXPECT_NE(bad_ext.err.find("a.tiff"), std::string::npos);
+    fs::create_directories(dir / "folder.png");
+    const CommandResult folder = run_atu("render " + mesh.string() + " -o " + (dir / "folder.png").string() + " --supersample 1", dir);
+    EXPECT_NE(folder.status, 0);
+    EXPECT_EQ(count_error_lines(folder.err), 1) << folder.err;
+    EXPECT_NE(last_line(folder.err).find("folder.png"), std::string::npos) << folder.err;
+  }
+}
+
+}  // namespace
+}  // namespace atu

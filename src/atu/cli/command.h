@@ -1,0 +1,26 @@
+// Each subcommand registers its options on the CLI11 app and returns the function that runs
+// it; main() parses, sets up logging and threads, then runs the chosen one.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include <functional>
+#include <vector>
+
+namespace atu::cli {
+
+struct Command {
+  CLI::App* app;
+  std::function<void()> run;
+};
+
+using Commands = std::vector<Command>;
+
+void add_render_command(CLI::App& app, Commands& commands);
+void add_mesh_commands(CLI::App& app, Commands& commands);
+void add_demo_command(CLI::App& app, Commands& commands);
+
+// Prints JSON to stdout, or writes it atomically when path is not empty.
+void emit_json(const std::string& text, const std::string& path);
+
+}  // namespace atu::cli

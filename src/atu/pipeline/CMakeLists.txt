@@ -1,0 +1,5 @@
+atu_layer(pipeline
+  SOURCES input_mesh.cpp view.cpp
+  DEPS atu_render atu_io nlohmann_json::nlohmann_json)
+
+atu_layer_tests(pipeline SOURCES input_mesh_test.cpp view_test.cpp)
