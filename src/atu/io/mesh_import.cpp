@@ -5,18 +5,74 @@
 #include <assimp/scene.h>
 
 #include <assimp/Importer.hpp>
+#include <algorithm>
+#include <cctype>
 #include <cmath>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
 #include <vector>
 
 #include "atu/core/error.h"
 #include "atu/core/log.h"
 
+// Debian builds assimp with its internal assertions on, and a failed one aborts the process
+// (seen with files from assimp-testmodels' own "invalid" folder). Defining the handler here
+// interposes the library's: a failed assertion becomes an exception, which ReadFile turns
+// into a failed import that atu reports as a bad file.
+namespace Assimp {
+void aiAssertViolation(const char* expression, const char* file, int line) {
+  throw std::runtime_error(fmt::format("assimp internal check failed: {} ({}:{})", expression, file, line));
+}
+}  // namespace Assimp
+
 namespace atu::io {
 namespace fs = std::filesystem;
 
 namespace {
+
 constexpr const char* kStage = "mesh import";
+
+// OFF and PLY headers declare element counts that assimp trusts and allocates for; a tiny
+// file declaring billions of vertices keeps it busy for minutes (assimp-testmodels'
+// invalid/OutOfMemory.off). Each element needs at least one byte per value in the file.
+void check_declared_counts(const fs::path& path, const std::string& extension) {
+  std::string lower = extension;
+  std::transform(lower.begin(), lower.end(), lower.begin(), [](unsigned char c) { return std::tolower(c); });
+  if (lower != ".off" && lower != ".ply") return;
+  std::ifstream in(path, std::ios::binary);
+  std::string header(4096, '\0');
+  in.read(header.data(), static_cast<std::streamsize>(header.size()));
+  header.resize(static_cast<size_t>(in.gcount()));
+  std::error_code ec;
+  const double file_size = static_cast<double>(fs::file_size(path, ec));
+  double declared = 0;  // minimal bytes the declared elements need
+  std::istringstream lines(header);
+  std::string line;
+  if (lower == ".off") {
+    std::getline(lines, line);  // "OFF"
+    while (std::getline(lines, line) && (line.empty() || line[0] == '#')) {
+    }
+    std::istringstream counts(line);
+    double vertices = 0, faces = 0;
+    counts >> vertices >> faces;
+    declared = vertices * 3 + faces * 4;
+  } else {
+    while (std::getline(lines, line) && line.rfind("end_header", 0) != 0) {
+      std::istringstream words(line);
+      std::string keyword, name;
+      double count = 0;
+      words >> keyword >> name >> count;
+      if (keyword == "element") declared += count * (name == "face" ? 4 : 3);
+    }
+  }
+  if (declared > file_size) {
+    fail(ErrorCode::kBadFormat, kStage, path.string(), "header declares more elements than a {} byte file can hold",
+         static_cast<long long>(file_size));
+  }
 }
+
+}  // namespace
 
 std::string supported_mesh_extensions() {
   Assimp::Importer importer;
@@ -38,6 +94,7 @@ RawMesh import_mesh(const fs::path& path) {
          extension, supported_mesh_extensions());
   }
   if (fs::file_size(path, ec) == 0) fail(ErrorCode::kBadFormat, kStage, path.string(), "file is empty");
+  check_declared_counts(path, extension);
 
   // Lines and points are removed; the rest triangulated and flattened into world space.
   importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);

@@ -38,6 +38,48 @@ TEST(MeshImport, ReadsDebianTestModels) {
   }
 }
 
+TEST(MeshImport, ReadsEveryAdvertisedFormat) {
+  // One real file per format from Debian's assimp-testmodels.
+  const char* files[] = {"FBX/box.fbx",
+                         "glTF2/BoxTextured-glTF-Binary/BoxTextured.glb",
+                         "glTF2/BoxTextured-glTF/BoxTextured.gltf",
+                         "STL/Spider_binary.stl",
+                         "STL/Spider_ascii.stl",
+                         "PLY/cube.ply",
+                         "OBJ/box.obj",
+                         "Collada/duck.dae",
+                         "3DS/fels.3ds"};
+  for (const char* file : files) {
+    const fs::path path = testing::assimp_models_dir() / file;
+    if (!fs::exists(path)) {
+      std::printf("skipping %s: not in this assimp-testmodels\n", file);
+      continue;
+    }
+    const RawMesh mesh = import_mesh(path);
+    EXPECT_GE(mesh.faces.rows(), 1) << file;
+    EXPECT_TRUE(mesh.vertices.allFinite()) << file;
+  }
+}
+
+TEST(MeshImport, AssimpsInvalidFilesGiveErrorsNotCrashes) {
+  const fs::path dir = testing::assimp_models_dir() / "invalid";
+  ATU_REQUIRE_FILE(dir);
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    if (entry.path().extension() == ".txt") continue;
+    try {
+      const RawMesh mesh = import_mesh(entry.path());
+      EXPECT_GT(mesh.faces.rows(), 0) << entry.path();  // if it loads, it has triangles
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(entry.path().filename().string()), std::string::npos) << e.what();
+    }
+  }
+  // A glTF whose positions hold infinities.
+  const fs::path infinite = testing::assimp_models_dir() / "glTF2/BoxWithInfinites-glTF-Binary/BoxWithInfinites.glb";
+  if (fs::exists(infinite)) {
+    EXPECT_EQ(import_error(infinite), ErrorCode::kBadFormat);
+  }
+}
+
 TEST(MeshImport, ReadsSmplTopologyHuman) {
   const fs::path path = testing::shared_data_dir() / "meshes" / "human_man.obj";
   ATU_REQUIRE_FILE(path);
