@@ -12,7 +12,12 @@ TriangleMesh clean_mesh(const TriangleMesh& raw, const CleanOptions& options, Cl
   local.input_faces = raw.num_faces();
   const float diagonal = raw.vertices.rows() > 0 ? bounding_box(raw.vertices).diagonal().norm() : 0.0f;
 
-  WeldResult welded = weld_vertices(raw, options.weld_tolerance * diagonal);
+  WeldResult welded;
+  if (options.weld) {
+    welded = weld_vertices(raw, options.weld_tolerance * diagonal);
+  } else {
+    welded.mesh = raw;
+  }
   local.welded_vertices = welded.merged;
 
   // Zero area relative to the mesh: a face below (1e-7 diagonal)^2 cannot be seen or fitted.

@@ -9,6 +9,7 @@ namespace atu::geometry {
 
 struct CleanOptions {
   float weld_tolerance = 1e-6f;  // relative to the bounding-box diagonal
+  bool weld = true;              // false: keep coincident vertices apart (already manifold meshes)
   bool orient = true;
 };
 
