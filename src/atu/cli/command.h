@@ -19,6 +19,7 @@ using Commands = std::vector<Command>;
 void add_render_command(CLI::App& app, Commands& commands);
 void add_mesh_commands(CLI::App& app, Commands& commands);
 void add_demo_command(CLI::App& app, Commands& commands);
+void add_body_commands(CLI::App& app, Commands& commands);
 
 // Prints JSON to stdout, or writes it atomically when path is not empty.
 void emit_json(const std::string& text, const std::string& path);

@@ -6,6 +6,7 @@
 
 #include "atu/cli/command.h"
 #include "atu/core/atomic_file.h"
+#include "atu/core/blas_threads.h"
 #include "atu/core/error.h"
 #include "atu/core/log.h"
 #include "atu/core/parallel.h"
@@ -41,6 +42,7 @@ int main(int argc, char** argv) {
   cli::Commands commands;
   cli::add_render_command(app, commands);
   cli::add_mesh_commands(app, commands);
+  cli::add_body_commands(app, commands);
   cli::add_demo_command(app, commands);
 
   try {
@@ -51,6 +53,7 @@ int main(int argc, char** argv) {
 
   init_logging(quiet ? -1 : verbose);
   if (threads > 0) set_num_threads(threads);
+  use_single_threaded_blas();
   at::set_num_threads(num_threads());
 
   try {

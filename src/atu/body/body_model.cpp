@@ -1,0 +1,131 @@
+#include "atu/body/body_model.h"
+
+#include "atu/body/rotation.h"
+#include "atu/core/error.h"
+
+namespace atu::body {
+namespace {
+
+torch::Tensor to_tensor(const MatXf& m, torch::Dtype dtype, torch::Device device) {
+  return torch::from_blob(const_cast<float*>(m.data()), {m.rows(), m.cols()}, torch::kFloat32)
+      .to(device, dtype)
+      .clone();
+}
+
+torch::Tensor valid_tensor(const PointMap& map, torch::Device device) {
+  std::vector<uint8_t> v(map.valid.begin(), map.valid.end());
+  return torch::from_blob(v.data(), {static_cast<int64_t>(v.size())}, torch::kUInt8).to(device).to(torch::kBool).clone();
+}
+
+}  // namespace
+
+BodyModel::BodyModel(BodyModelData data, torch::Dtype dtype, torch::Device device) : data_(std::move(data)) {
+  data_.validate();
+  const int64_t v = data_.num_vertices();
+  template_ = torch::from_blob(data_.template_vertices.data(), {v, 3}, torch::kFloat32).to(device, dtype).clone();
+  shape_dirs_t_ = to_tensor(data_.shape_directions, dtype, device).t().contiguous();
+  if (data_.pose_correctives.size() > 0) pose_dirs_t_ = to_tensor(data_.pose_correctives, dtype, device).t().contiguous();
+  joint_regressor_ = to_tensor(data_.joint_regressor, dtype, device);
+  weights_ = to_tensor(data_.skinning_weights, dtype, device);
+  faces_ = torch::from_blob(data_.faces.data(), {data_.faces.rows(), 3}, torch::kInt32).to(device, torch::kInt64).clone();
+  parents_.assign(data_.parents.begin(), data_.parents.end());
+  if (data_.smpl_joints.size() > 0) {
+    smpl_from_joints_ = to_tensor(data_.smpl_joints.from_joints, dtype, device);
+    smpl_from_vertices_ = to_tensor(data_.smpl_joints.from_vertices, dtype, device);
+    smpl_valid_ = valid_tensor(data_.smpl_joints, device);
+  }
+  if (data_.blazepose.size() > 0) {
+    blaze_from_joints_ = to_tensor(data_.blazepose.from_joints, dtype, device);
+    blaze_from_vertices_ = to_tensor(data_.blazepose.from_vertices, dtype, device);
+    blazepose_valid_ = valid_tensor(data_.blazepose, device);
+  }
+}
+
+torch::Tensor BodyModel::zero_betas(int64_t batch) const { return torch::zeros({batch, num_shapes()}, options()); }
+torch::Tensor BodyModel::zero_pose(int64_t batch) const { return torch::zeros({batch, num_joints(), 3}, options()); }
+
+BodyOutput BodyModel::rest(const torch::Tensor& betas) const {
+  const int64_t b = betas.size(0);
+  BodyOutput out;
+  out.vertices = template_.unsqueeze(0) + torch::matmul(betas, shape_dirs_t_).view({b, -1, 3});
+  out.joints = torch::matmul(joint_regressor_, out.vertices);
+  return out;
+}
+
+BodyOutput BodyModel::forward(const torch::Tensor& betas, const torch::Tensor& pose, const torch::Tensor& global_rotation,
+                              const torch::Tensor& translation, const torch::Tensor& scale) const {
+  const int64_t b = betas.size(0);
+  const int64_t nj = num_joints();
+  if (betas.dim() != 2 || betas.size(1) != num_shapes()) {
+    fail(ErrorCode::kBadValue, "body model", data_.name, "betas must be (B,{}), got {}", num_shapes(), c10::str(betas.sizes()));
+  }
+  torch::Tensor rotations;
+  if (pose.dim() == 3 && pose.size(1) == nj && pose.size(2) == 3) {
+    rotations = axis_angle_to_matrix(pose);
+  } else if (pose.dim() == 4 && pose.size(1) == nj && pose.size(2) == 3 && pose.size(3) == 3) {
+    rotations = pose;
+  } else {
+    fail(ErrorCode::kBadValue, "body model", data_.name, "pose must be (B,{},3) or (B,{},3,3), got {}", nj, nj, c10::str(pose.sizes()));
+  }
+  if (pose.size(0) != b) fail(ErrorCode::kBadValue, "body model", data_.name, "pose and betas differ in batch size");
+
+  const BodyOutput rest_shape = rest(betas);
+  torch::Tensor posed = rest_shape.vertices;
+  if (pose_dirs_t_.defined()) {
+    const torch::Tensor eye = torch::eye(3, options());
+    const torch::Tensor feature = (rotations.narrow(1, 1, nj - 1) - eye).reshape({b, -1});
+    posed = posed + torch::matmul(feature, pose_dirs_t_).view({b, -1, 3});
+  }
+  const torch::Tensor& joints0 = rest_shape.joints;  // (B,J,3)
+
+  // Kinematic chain: global rotation and position of each joint.
+  std::vector<torch::Tensor> global_r(static_cast<size_t>(nj)), global_t(static_cast<size_t>(nj));
+  for (int64_t j = 0; j < nj; ++j) {
+    const torch::Tensor r = rotations.select(1, j);     // (B,3,3)
+    const torch::Tensor p = joints0.select(1, j);       // (B,3)
+    const int64_t parent = parents_[j];
+    if (parent < 0) {
+      global_r[j] = r;
+      global_t[j] = p;
+    } else {
+      const torch::Tensor offset = p - joints0.select(1, parent);
+      global_r[j] = torch::matmul(global_r[parent], r);
+      global_t[j] = global_t[parent] + torch::matmul(global_r[parent], offset.unsqueeze(-1)).squeeze(-1);
+    }
+  }
+  const torch::Tensor gr = torch::stack(global_r, 1);  // (B,J,3,3)
+  const torch::Tensor gt = torch::stack(global_t, 1);  // (B,J,3)
+  // Skinning transforms remove the rest position: x -> G_r (x - j0) + G_t.
+  const torch::Tensor skin_t = gt - torch::matmul(gr, joints0.unsqueeze(-1)).squeeze(-1);  // (B,J,3)
+  const torch::Tensor blended_r = torch::matmul(weights_, gr.reshape({b, nj, 9})).view({b, -1, 3, 3});  // (B,V,3,3)
+  const torch::Tensor blended_t = torch::matmul(weights_, skin_t);                                     // (B,V,3)
+  torch::Tensor vertices = torch::matmul(blended_r, posed.unsqueeze(-1)).squeeze(-1) + blended_t;
+  torch::Tensor joints = gt;
+
+  if (global_rotation.defined()) {
+    vertices = torch::matmul(vertices, global_rotation.transpose(1, 2));
+    joints = torch::matmul(joints, global_rotation.transpose(1, 2));
+  }
+  if (scale.defined()) {
+    const torch::Tensor s = scale.reshape({b, 1, 1});
+    vertices = vertices * s;
+    joints = joints * s;
+  }
+  if (translation.defined()) {
+    vertices = vertices + translation.unsqueeze(1);
+    joints = joints + translation.unsqueeze(1);
+  }
+  return {vertices, joints};
+}
+
+torch::Tensor BodyModel::smpl_joints(const BodyOutput& output) const {
+  if (!smpl_from_joints_.defined()) fail(ErrorCode::kInternal, "body model", data_.name, "no SMPL joint map");
+  return torch::matmul(smpl_from_joints_, output.joints) + torch::matmul(smpl_from_vertices_, output.vertices);
+}
+
+torch::Tensor BodyModel::blazepose_landmarks(const BodyOutput& output) const {
+  if (!blaze_from_joints_.defined()) fail(ErrorCode::kInternal, "body model", data_.name, "no BlazePose map");
+  return torch::matmul(blaze_from_joints_, output.joints) + torch::matmul(blaze_from_vertices_, output.vertices);
+}
+
+}  // namespace atu::body
