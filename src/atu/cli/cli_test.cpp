@@ -65,7 +65,7 @@ TEST(Cli, HelpAndVersion) {
   const CommandResult version = run_atu("--version", dir);
   EXPECT_EQ(version.status, 0);
   EXPECT_EQ(version.out.rfind("atu ", 0), 0u) << version.out;
-  for (const char* sub : {"render", "mesh", "mesh info", "demo"}) {
+  for (const char* sub : {"render", "mesh", "mesh info", "demo", "body", "body export", "body info", "body import-makehuman"}) {
     const CommandResult r = run_atu(std::string(sub) + " --help", dir);
     EXPECT_EQ(r.status, 0) << sub;
     EXPECT_NE(r.out.find("Usage"), std::string::npos) << sub;
@@ -145,6 +145,42 @@ TEST(Cli, BadInputEndsInOneLineNamingTheFile) {
     EXPECT_EQ(count_error_lines(folder.err), 1) << folder.err;
     EXPECT_NE(last_line(folder.err).find("folder.png"), std::string::npos) << folder.err;
   }
+}
+
+TEST(Cli, BodyInfoAndExport) {
+  const auto dir = testing::fresh_temp_dir("cli_body");
+  const CommandResult info = run_atu("body info --model default", dir);
+  ASSERT_EQ(info.status, 0) << info.err;
+  const nlohmann::json j = nlohmann::json::parse(info.out);
+  EXPECT_EQ(j["joints"], 24);
+  EXPECT_EQ(j["shape_dimensions"], 10);
+  EXPECT_EQ(j["blazepose_landmarks_mapped"], 33);
+  EXPECT_EQ(j["smpl_joint_map"]["left_elbow"], "left_elbow");
+  for (const char* pose : {"rest", "tpose", "apose", "bent"}) {
+    const fs::path out = dir / (std::string(pose) + ".ply");
+    const CommandResult r = run_atu(std::string("body export --model default --beta 1,-0.5 --pose ") + pose + " -o " + out.string(), dir);
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_GT(fs::file_size(out), 100000u);
+  }
+  const CommandResult bad = run_atu("body info --model smpl:" + (dir / "missing.npz").string(), dir);
+  EXPECT_NE(bad.status, 0);
+  EXPECT_NE(last_line(bad.err).find("missing.npz"), std::string::npos) << bad.err;
+  EXPECT_NE(run_atu("body export --model default --pose kneel -o " + (dir / "x.ply").string(), dir).status, 0);
+  EXPECT_NE(run_atu("body export --model default --beta a,b -o " + (dir / "x.ply").string(), dir).status, 0);
+  const CommandResult no_assets = run_atu("body import-makehuman " + (dir / "nope").string() + " -o " + (dir / "m.npz").string(), dir);
+  EXPECT_NE(no_assets.status, 0);
+  EXPECT_FALSE(fs::exists(dir / "m.npz"));
+}
+
+TEST(Cli, DemoRendersTheDefaultBody) {
+  const auto dir = testing::fresh_temp_dir("cli_demo");
+  const CommandResult r = run_atu("demo -o " + (dir / "out").string(), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const Image first = io::read_image(dir / "out" / "first_frame.png");
+  EXPECT_EQ(first.width, 768);
+  EXPECT_EQ(first.height, 1280);
+  EXPECT_LT(first.at(384, 640)[0], 250);
+  EXPECT_TRUE(fs::exists(dir / "out" / "camera.json"));
 }
 
 }  // namespace
