@@ -124,6 +124,26 @@ TEST(SmplNpz, OfficialLayoutsLoadAndPoseLikeTheOriginal) {
   }
 }
 
+TEST(SmplNpz, SmplHAndSmplXJointCountsGetTheirNames) {
+  const auto dir = atu::testing::fresh_temp_dir("smplh_npz");
+  for (int joints : {52, 55}) {
+    BodyModelData m = testing::chain_model(joints, 4, false, 5);
+    m.parents.assign(kSmplParents.begin(), kSmplParents.begin() + 22);
+    for (int j = 22; j < joints; ++j) m.parents.push_back(j < 22 + (joints - 22) / 2 ? 20 : 21);
+    m.pose_correctives = MatXf::Zero(3 * m.num_vertices(), 9 * (joints - 1));
+    const fs::path path = dir / ("m" + std::to_string(joints) + ".npz");
+    write_official(path, m, false);
+    const BodyModelData loaded = load_body_model("smpl:" + path.string());
+    EXPECT_EQ(loaded.num_joints(), joints);
+    EXPECT_EQ(loaded.joint_names[21], "right_wrist");
+    EXPECT_EQ(loaded.joint_names[joints == 52 ? 22 : 25], "left_index1");
+    // left_hand stands in as the middle finger's base.
+    const int k = smpl_joint_index("left_hand");
+    ASSERT_TRUE(loaded.smpl_joints.valid[k]);
+    EXPECT_EQ(loaded.smpl_joints.from_joints(k, loaded.joint_index("left_middle1")), 1.0f);
+  }
+}
+
 TEST(SmplNpz, AtuLayoutRoundTrips) {
   const auto dir = atu::testing::fresh_temp_dir("body_npz_roundtrip");
   BodyModelData m = smpl_like();
