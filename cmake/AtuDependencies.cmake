@@ -22,7 +22,11 @@ if(Torch_VERSION VERSION_LESS 1.13)
 endif()
 # TorchConfig puts its flags (ABI, -D defines) into TORCH_CXX_FLAGS as one string.
 separate_arguments(ATU_TORCH_CXX_FLAGS UNIX_COMMAND "${TORCH_CXX_FLAGS}")
+# Debian's libtorch parallelises with OpenMP, and at::parallel_for is inline: without
+# -fopenmp in atu's own translation units, their parallel loops would silently run serially.
+find_package(OpenMP REQUIRED)
 add_library(atu_torch INTERFACE)
+target_link_libraries(atu_torch INTERFACE OpenMP::OpenMP_CXX)
 target_link_libraries(atu_torch INTERFACE ${TORCH_LIBRARIES})
 target_include_directories(atu_torch SYSTEM INTERFACE ${TORCH_INCLUDE_DIRS})
 target_compile_options(atu_torch INTERFACE ${ATU_TORCH_CXX_FLAGS})
