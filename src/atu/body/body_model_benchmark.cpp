@@ -7,14 +7,14 @@
 #include "atu/body/body_model.h"
 #include "atu/body/default_body.h"
 #include "atu/body/makehuman.h"
-#include "atu/core/blas_threads.h"
+#include "atu/core/runtime.h"
 #include "atu/core/testing.h"
 
 namespace atu::body {
 namespace {
 
 void run(benchmark::State& state, const BodyModelData& data) {
-  use_single_threaded_blas();
+  configure_runtime();
   at::set_num_threads(static_cast<int>(state.range(0)));
   const BodyModel model(data);
   torch::manual_seed(0);

@@ -25,7 +25,7 @@ namespace {
 using Vec3 = Eigen::Vector3f;
 
 // Bump when the generated model changes, so stale caches are rebuilt.
-constexpr int kDefaultBodyVersion = 9;
+constexpr int kDefaultBodyVersion = 10;
 constexpr int kShapes = 10;
 constexpr float kStature = 1.70f;
 const char* const kShapeNames[kShapes] = {"height",     "weight",       "shoulder_width", "hip_width", "arm_length",
@@ -283,9 +283,15 @@ class BodySdf {
       blob(head_point(x * 0.047f, 0.006f, -0.006f), Vec3(0.007f, 0.020f, 0.012f) * f * h, 0.008f * f, kHead);  // ears
       blob(head_point(x * 0.030f, -0.006f, 0.042f), Vec3(0.014f, 0.011f, 0.012f) * f * h, 0.015f * f, kHead);  // cheeks
     }
-    for (float x : {1.0f, -1.0f}) carve(head_point(x * 0.019f, 0.018f, 0.064f), 0.011f * f * h, 0.008f * f);  // eye sockets
-    for (float x : {1.0f, -1.0f}) blob(head_point(x * 0.019f, 0.018f, 0.052f), Vec3(0.009f, 0.008f, 0.009f) * f * h, 0.003f * f, kHead);
-    carve(head_point(0, -0.028f, 0.063f), 0.006f * f * h, 0.005f * f);  // mouth line
+    blob(head_point(0, 0.031f, 0.053f), Vec3(0.036f, 0.008f, 0.011f) * f * h, 0.01f * f, kHead);  // brow ridge
+    for (float x : {1.0f, -1.0f}) {
+      blob(head_point(x * 0.008f, -0.009f, 0.062f), Vec3(0.006f, 0.005f, 0.006f) * f * h, 0.004f * f, kHead);  // nose wings
+    }
+    for (float x : {1.0f, -1.0f}) carve(head_point(x * 0.019f, 0.018f, 0.066f), 0.012f * f * h, 0.006f * f);  // eye sockets
+    for (float x : {1.0f, -1.0f}) blob(head_point(x * 0.019f, 0.017f, 0.049f), Vec3(0.0105f, 0.0095f, 0.0105f) * f * h, 0.002f * f, kHead);
+    blob(head_point(0, -0.022f, 0.058f), Vec3(0.016f, 0.0055f, 0.007f) * f * h, 0.006f * f, kHead);  // upper lip
+    blob(head_point(0, -0.033f, 0.056f), Vec3(0.014f, 0.0055f, 0.007f) * f * h, 0.006f * f, kHead);  // lower lip
+    carve(head_point(0, -0.028f, 0.066f), 0.0055f * f * h, 0.003f * f);  // mouth line
     // Arms and mitten hands (T-pose: along +-X, palms down, thumbs forward).
     for (int o = 0; o < 2; ++o) {
       group_ = 2 + o;

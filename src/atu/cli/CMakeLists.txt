@@ -1,4 +1,4 @@
-add_executable(atu main.cpp body_command.cpp demo_command.cpp mesh_command.cpp render_command.cpp)
+add_executable(atu main.cpp body_command.cpp demo_command.cpp landmarks_command.cpp mesh_command.cpp render_command.cpp)
 target_link_libraries(atu PRIVATE atu_pipeline atu_body CLI11::CLI11)
 target_precompile_headers(atu PRIVATE <torch/torch.h>)
 target_compile_options(atu PRIVATE ${ATU_WARNINGS})

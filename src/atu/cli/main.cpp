@@ -6,7 +6,7 @@
 
 #include "atu/cli/command.h"
 #include "atu/core/atomic_file.h"
-#include "atu/core/blas_threads.h"
+#include "atu/core/runtime.h"
 #include "atu/core/error.h"
 #include "atu/core/log.h"
 #include "atu/core/parallel.h"
@@ -43,6 +43,8 @@ int main(int argc, char** argv) {
   cli::add_render_command(app, commands);
   cli::add_mesh_commands(app, commands);
   cli::add_body_commands(app, commands);
+  cli::add_landmarks_commands(app, commands);
+  cli::add_bench_commands(app, commands);
   cli::add_demo_command(app, commands);
 
   try {
@@ -53,7 +55,7 @@ int main(int argc, char** argv) {
 
   init_logging(quiet ? -1 : verbose);
   if (threads > 0) set_num_threads(threads);
-  use_single_threaded_blas();
+  configure_runtime();
   at::set_num_threads(num_threads());
 
   try {

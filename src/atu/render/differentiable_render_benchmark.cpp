@@ -7,7 +7,7 @@
 #include <fmt/format.h>
 
 #include "atu/body/default_body.h"
-#include "atu/core/blas_threads.h"
+#include "atu/core/runtime.h"
 #include "atu/core/testing.h"
 #include "atu/geometry/clean_mesh.h"
 #include "atu/geometry/normalize.h"
@@ -59,7 +59,7 @@ const Scene& scene() {
 }
 
 void BM_SoftSilhouette(benchmark::State& state) {
-  use_single_threaded_blas();
+  configure_runtime();
   at::set_num_threads(static_cast<int>(state.range(0)));
   SoftSilhouetteOptions options;
   options.sigma = static_cast<double>(state.range(1)) / 10.0;
@@ -74,7 +74,7 @@ void BM_SoftSilhouette(benchmark::State& state) {
 }
 
 void BM_Interpolate64(benchmark::State& state) {
-  use_single_threaded_blas();
+  configure_runtime();
   at::set_num_threads(static_cast<int>(state.range(0)));
   const int64_t height = kHeight / state.range(1), width = kWidth / state.range(1);
   std::vector<Camera> cameras;

@@ -1,0 +1,214 @@
+#include <filesystem>
+
+#include <nlohmann/json.hpp>
+
+#include "atu/body/joint_names.h"
+#include "atu/body/model_spec.h"
+#include "atu/cli/command.h"
+#include "atu/core/error.h"
+#include "atu/core/log.h"
+#include "atu/core/progress.h"
+#include "atu/eval/landmark_benchmark.h"
+#include "atu/io/image_io.h"
+#include "atu/io/video_io.h"
+#include "atu/pipeline/input_mesh.h"
+#include "atu/vision/blazepose.h"
+#include "atu/vision/landmark_smoother.h"
+#include "atu/vision/multiview_landmarks.h"
+
+namespace atu::cli {
+namespace {
+namespace fs = std::filesystem;
+
+nlohmann::json landmarks_json(const std::array<vision::Landmark, 33>& lm, int width, int height) {
+  nlohmann::json out = nlohmann::json::array();
+  for (int k = 0; k < 33; ++k) {
+    out.push_back({{"name", body::kBlazePoseLandmarkNames[k]},
+                   {"x", lm[k].x},
+                   {"y", lm[k].y},
+                   {"z", lm[k].z},
+                   {"x_norm", lm[k].x / width},
+                   {"y_norm", lm[k].y / height},
+                   {"visibility", lm[k].visibility},
+                   {"presence", lm[k].presence}});
+  }
+  return out;
+}
+
+nlohmann::json frame_json(int index, const vision::PoseResult& r, const std::array<vision::Landmark, 33>& smoothed, int w, int h) {
+  nlohmann::json f = {{"index", index}, {"found", r.found}, {"pose_flag", r.pose_flag}};
+  if (!r.found) return f;
+  f["roi"] = {{"cx", r.roi.cx}, {"cy", r.roi.cy}, {"width", r.roi.width}, {"height", r.roi.height}, {"rotation_deg", r.roi.rotation * 180 / M_PI}};
+  f["landmarks"] = landmarks_json(r.landmarks, w, h);
+  f["smoothed"] = landmarks_json(smoothed, w, h);
+  nlohmann::json world = nlohmann::json::array();
+  for (const auto& p : r.world) world.push_back({p.x(), p.y(), p.z()});
+  f["world_m"] = world;
+  return f;
+}
+
+}  // namespace
+
+void add_landmarks_commands(CLI::App& app, Commands& commands) {
+  struct Options {
+    std::string input, output, overlay, model = "full";
+    double fps = 30;
+  };
+  auto o = std::make_shared<Options>();
+  CLI::App* sub = app.add_subcommand(
+      "landmarks", "Detect the 33 BlazePose landmarks in an image, a video or a folder of frames (tracking and One-Euro "
+                   "smoothing for video; frames without a person are marked, not dropped)");
+  sub->add_option("input", o->input, "Image (.png/.jpg), video (.mp4, .webm, ...) or folder of numbered frames")->required();
+  sub->add_option("-o,--output", o->output, "Landmarks JSON")->required();
+  sub->add_option("--model", o->model, "Landmark model: lite, full or heavy")->capture_default_str();
+  sub->add_option("--overlay", o->overlay, "Also draw the landmarks: .png for an image, .mp4 for a video");
+  sub->add_option("--fps", o->fps, "Frame rate assumed for a folder of frames")->capture_default_str();
+  commands.push_back({sub, [o] {
+    vision::BlazePoseOptions options;
+    options.model = o->model;
+    vision::BlazePose pose(options);
+    nlohmann::json frames = nlohmann::json::array();
+    const fs::path input(o->input);
+    int width = 0, height = 0, found = 0;
+    double fps = 0;
+    if (io::is_image_path(input) && !fs::is_directory(input)) {
+      Image image = io::read_image(input);
+      width = image.width;
+      height = image.height;
+      const vision::PoseResult r = pose.detect(image);
+      found += r.found;
+      frames.push_back(frame_json(0, r, r.landmarks, width, height));
+      if (!o->overlay.empty()) {
+        if (r.found) vision::draw_pose(image, r.landmarks);
+        io::write_image(o->overlay, image);
+      }
+    } else {
+      io::VideoReader reader(input, o->fps);
+      width = reader.info().width;
+      height = reader.info().height;
+      fps = reader.info().fps;
+      std::unique_ptr<io::VideoWriter> writer;
+      if (!o->overlay.empty()) writer = std::make_unique<io::VideoWriter>(o->overlay, width, height, fps);
+      vision::LandmarkSmoother smoother;
+      Progress progress("landmarks", std::max<int64_t>(1, reader.info().frame_count));
+      Image frame;
+      int index = 0;
+      while (reader.read(frame)) {
+        const vision::PoseResult r = pose.track(frame);
+        found += r.found;
+        const auto smoothed = smoother.smooth(r, index / fps);
+        frames.push_back(frame_json(index, r, smoothed, frame.width, frame.height));
+        if (writer) {
+          if (r.found) vision::draw_pose(frame, smoothed);
+          writer->write(frame);
+        }
+        ++index;
+        progress.advance();
+      }
+      progress.finish();
+      if (index == 0) fail(ErrorCode::kBadFormat, "landmarks", o->input, "no frames");
+      if (writer) writer->close();
+    }
+    const nlohmann::json out = {{"source", o->input}, {"model", o->model}, {"width", width}, {"height", height},
+                                {"fps", fps}, {"frames_with_person", found}, {"coordinates", "pixels, pixel i covers [i, i+1); x_norm = x / width"},
+                                {"frames", frames}};
+    emit_json(out.dump(1), o->output);
+    spdlog::info("person found in {} of {} frames", found, frames.size());
+  }});
+
+  struct Options3d {
+    std::string mesh, output, up = "auto", model = "full";
+    int views = 16;
+  };
+  auto t = std::make_shared<Options3d>();
+  CLI::App* tri = app.add_subcommand(
+      "landmarks3d", "Render a mesh from cameras around it, detect BlazePose landmarks in every view and triangulate them");
+  tri->add_option("mesh", t->mesh, "Mesh file")->required();
+  tri->add_option("-o,--output", t->output, "3D landmarks JSON")->required();
+  tri->add_option("--views", t->views, "Number of views")->check(CLI::Range(2, 128))->capture_default_str();
+  tri->add_option("--up", t->up, "Up axis: auto, x, y, z, +x, -x, ...")->capture_default_str();
+  tri->add_option("--model", t->model, "Landmark model: lite, full or heavy")->capture_default_str();
+  commands.push_back({tri, [t] {
+    const pipeline::InputMesh input = pipeline::load_input_mesh(t->mesh, geometry::parse_up_axis(t->up));
+    vision::BlazePoseOptions options;
+    options.model = t->model;
+    vision::BlazePose pose(options);
+    vision::MultiViewOptions mv;
+    mv.views = t->views;
+    const vision::MultiViewLandmarks r = vision::triangulate_mesh_landmarks(input.normalized.vertices, input.normalized.faces, pose, mv);
+    if (r.views_with_person * 2 < t->views) {
+      fail(ErrorCode::kNoResult, "landmarks3d", t->mesh, "no humanoid found in {} of {} views", t->views - r.views_with_person,
+           t->views);
+    }
+    auto to_file = [&](const Eigen::Vector3d& p) {
+      MatX3f m(1, 3);
+      m.row(0) = p.cast<float>().transpose();
+      const MatX3f back = input.normalization.invert(m);
+      return nlohmann::json::array({back(0, 0), back(0, 1), back(0, 2)});
+    };
+    nlohmann::json landmarks = nlohmann::json::array(), joints = nlohmann::json::array();
+    for (int k = 0; k < 33; ++k) {
+      const auto& l = r.landmarks[k];
+      landmarks.push_back({{"name", body::kBlazePoseLandmarkNames[k]},
+                           {"position", {l.position.x(), l.position.y(), l.position.z()}},
+                           {"position_in_file", to_file(l.position)},
+                           {"confidence", l.confidence},
+                           {"inlier_views", l.inliers},
+                           {"reprojection_error_px", l.mean_error_px},
+                           {"valid", l.valid}});
+    }
+    for (int k = 0; k < 24; ++k) {
+      const Eigen::Vector3d& p = r.joints.position[k];
+      joints.push_back({{"name", body::kSmplJointNames[k]},
+                        {"position", {p.x(), p.y(), p.z()}},
+                        {"position_in_file", to_file(p)},
+                        {"confidence", r.joints.confidence[k]}});
+    }
+    const nlohmann::json out = {{"mesh", t->mesh},
+                                {"views", t->views},
+                                {"views_with_person", r.views_with_person},
+                                {"frame", "atu normalised frame (unit height, centred, +Y up, facing +Z); position_in_file in the mesh's own"},
+                                {"landmarks", landmarks},
+                                {"smpl_joints", joints}};
+    emit_json(out.dump(1), t->output);
+    spdlog::info("person in {} of {} views", r.views_with_person, t->views);
+  }});
+}
+
+void add_bench_commands(CLI::App& app, Commands& commands) {
+  CLI::App* bench = app.add_subcommand("bench", "Measured benchmarks (accuracy against ground truth)");
+  bench->require_subcommand(1);
+  struct Options {
+    std::vector<std::string> models{"default"};
+    std::string json, landmark_model = "full";
+  };
+  auto o = std::make_shared<Options>();
+  CLI::App* lm = bench->add_subcommand(
+      "landmarks", "BlazePose on renders of body models: detection rate, 2D joint error against the model's joints, "
+                   "3D error of joints triangulated from 16 views; and the detection rate on Debian's human.zae");
+  lm->add_option("--model", o->models, "Body models to render (repeatable)")->capture_default_str();
+  lm->add_option("--landmark-model", o->landmark_model, "lite, full or heavy")->capture_default_str();
+  lm->add_option("--json", o->json, "Also write the results as JSON");
+  commands.push_back({lm, [o] {
+    vision::BlazePoseOptions options;
+    options.model = o->landmark_model;
+    vision::BlazePose pose(options);
+    nlohmann::json results = nlohmann::json::array();
+    for (const std::string& spec : o->models) {
+      const eval::LandmarkBenchmarkResult r = eval::benchmark_landmarks(body::load_body_model(spec), pose);
+      std::printf("%s\n", r.summary().c_str());
+      results.push_back(r.to_json());
+    }
+    const fs::path zae = "/usr/share/assimp/models/Collada/human.zae";
+    if (fs::exists(zae)) {
+      const pipeline::InputMesh input = pipeline::load_input_mesh(zae);
+      const eval::DetectionRate d = eval::detection_rate(input.normalized.vertices, input.normalized.faces, pose,
+                                                          {0, 30, -30, 60, -60, 90, -90, 15, -15, 45}, 512, 768);
+      std::printf("human.zae: person found in %d/%d renders\n", d.frames_with_person, d.frames);
+      results.push_back({{"model", "human.zae"}, {"frames", d.frames}, {"frames_with_person", d.frames_with_person}});
+    }
+    if (!o->json.empty()) emit_json(nlohmann::json({{"landmarks", results}}).dump(2), o->json);
+  }});
+}
+
+}  // namespace atu::cli
