@@ -11,6 +11,7 @@
 #include "atu/core/atomic_file.h"
 #include "atu/core/testing.h"
 #include "atu/io/image_io.h"
+#include "atu/io/video_io.h"
 
 namespace atu {
 namespace {
@@ -181,6 +182,49 @@ TEST(Cli, DemoRendersTheDefaultBody) {
   EXPECT_EQ(first.height, 1280);
   EXPECT_LT(first.at(384, 640)[0], 250);
   EXPECT_TRUE(fs::exists(dir / "out" / "camera.json"));
+}
+
+TEST(Cli, LandmarksOnAPhotoAndAVideoMarkFramesWithoutAPerson) {
+  const fs::path photo = testing::opencv_data_dir() / "messi5.jpg";
+  ATU_REQUIRE_FILE(photo);
+  const auto dir = testing::fresh_temp_dir("cli_landmarks");
+  const CommandResult r = run_atu("landmarks " + photo.string() + " -o " + (dir / "l.json").string() + " --overlay " +
+                                      (dir / "l.png").string(),
+                                  dir);
+  if (r.status != 0 && r.err.find("setup.sh") != std::string::npos) GTEST_SKIP() << "BlazePose models not installed";
+  ASSERT_EQ(r.status, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(read_file(dir / "l.json", "test"));
+  ASSERT_EQ(j["frames"].size(), 1u);
+  EXPECT_TRUE(j["frames"][0]["found"].get<bool>());
+  EXPECT_EQ(j["frames"][0]["landmarks"].size(), 33u);
+  EXPECT_EQ(io::read_image(dir / "l.png").width, io::read_image(photo).width);
+
+  // A video: the photo, then black frames (no person), then the photo again.
+  const Image messi = io::read_image(photo);
+  Image black(messi.width, messi.height, 3);
+  {
+    io::VideoWriter writer(dir / "clip.mp4", messi.width, messi.height, 10.0);
+    for (int i = 0; i < 6; ++i) writer.write(i == 2 || i == 3 ? black : messi);
+    writer.close();
+  }
+  const CommandResult v = run_atu("landmarks " + (dir / "clip.mp4").string() + " --model lite -o " +
+                                      (dir / "v.json").string() + " --overlay " + (dir / "v.mp4").string(),
+                                  dir);
+  ASSERT_EQ(v.status, 0) << v.err;
+  const nlohmann::json vj = nlohmann::json::parse(read_file(dir / "v.json", "test"));
+  ASSERT_EQ(vj["frames"].size(), 6u);
+  for (int i = 0; i < 6; ++i) EXPECT_EQ(vj["frames"][i]["found"].get<bool>(), i != 2 && i != 3) << i;
+  EXPECT_EQ(vj["frames_with_person"], 4);
+  EXPECT_EQ(io::read_video(dir / "v.mp4").frames.size(), 6u);
+
+  // Missing model: the message says how to install it; no output is left behind.
+  const std::string env = "ATU_MODELS_DIR=" + (dir / "no-models").string() + " ";
+  const int raw = std::system((env + ATU_EXECUTABLE + " landmarks " + photo.string() + " -o " + (dir / "n.json").string() +
+                               " 2>" + (dir / "err.txt").string())
+                                  .c_str());
+  EXPECT_NE(WEXITSTATUS(raw), 0);
+  EXPECT_NE(read_file(dir / "err.txt", "test").find("setup.sh"), std::string::npos);
+  EXPECT_FALSE(fs::exists(dir / "n.json"));
 }
 
 }  // namespace
