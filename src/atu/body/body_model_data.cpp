@@ -13,20 +13,6 @@ namespace {
 
 constexpr const char* kLoadStage = "body model load";
 
-std::string join(const std::vector<std::string>& items) {
-  std::string out;
-  for (size_t i = 0; i < items.size(); ++i) out += (i ? "\n" : "") + items[i];
-  return out;
-}
-
-std::vector<std::string> split(const std::string& text) {
-  std::vector<std::string> out;
-  std::stringstream ss(text);
-  std::string line;
-  while (std::getline(ss, line)) out.push_back(line);
-  return out;
-}
-
 // An (rows, cols) float matrix from an array of any numeric dtype; throws naming key on a
 // shape mismatch or non-finite values.
 MatXf matrix(const io::NpyArray& a, int64_t rows, int64_t cols, const std::string& key, const std::filesystem::path& path) {
@@ -51,7 +37,7 @@ void expect_dims(const io::NpyArray& a, size_t dims, const std::string& key, con
 std::vector<float> flatten(const MatXf& m) { return std::vector<float>(m.data(), m.data() + m.size()); }
 
 void put_point_map(io::NpzArchive& npz, const std::string& prefix, const PointMap& map) {
-  npz["atu_" + prefix + "_names"] = io::make_text(join(map.names));
+  npz["atu_" + prefix + "_names"] = io::make_text_lines(map.names);
   npz["atu_" + prefix + "_from_joints"] = io::make_array({map.from_joints.rows(), map.from_joints.cols()}, flatten(map.from_joints));
   npz["atu_" + prefix + "_from_vertices"] =
       io::make_array({map.from_vertices.rows(), map.from_vertices.cols()}, flatten(map.from_vertices));
@@ -62,7 +48,7 @@ void put_point_map(io::NpzArchive& npz, const std::string& prefix, const PointMa
 bool get_point_map(const io::NpzArchive& npz, const std::string& prefix, int joints, int vertices,
                    const std::filesystem::path& path, PointMap& map) {
   if (!npz.count("atu_" + prefix + "_names")) return false;
-  map.names = split(npz.at("atu_" + prefix + "_names").text());
+  map.names = npz.at("atu_" + prefix + "_names").text_lines();
   const int64_t k = static_cast<int64_t>(map.names.size());
   map.from_joints = matrix(io::require(npz, "atu_" + prefix + "_from_joints", path), k, joints, "atu_" + prefix + "_from_joints", path);
   map.from_vertices =
@@ -164,8 +150,8 @@ void save_body_npz(const std::filesystem::path& path, const BodyModelData& m) {
   npz["atu_source"] = io::make_text(m.source);
   npz["atu_licence"] = io::make_text(m.licence);
   npz["atu_rest_pose"] = io::make_text(m.rest_pose);
-  npz["atu_joint_names"] = io::make_text(join(m.joint_names));
-  npz["atu_shape_names"] = io::make_text(join(m.shape_names));
+  npz["atu_joint_names"] = io::make_text_lines(m.joint_names);
+  npz["atu_shape_names"] = io::make_text_lines(m.shape_names);
   put_point_map(npz, "smpl", m.smpl_joints);
   put_point_map(npz, "blazepose", m.blazepose);
   io::write_npz(path, npz);
@@ -227,11 +213,11 @@ BodyModelData load_body_npz(const std::filesystem::path& path) {
   m.name = text("atu_name", "smpl");
   m.licence = text("atu_licence", "SMPL-family model: the licence you accepted from its authors (not redistributable)");
   m.rest_pose = text("atu_rest_pose", "tpose");
-  m.joint_names = atu_file ? split(npz.at("atu_joint_names").text()) : smpl_family_joint_names(static_cast<int>(j));
+  m.joint_names = atu_file ? npz.at("atu_joint_names").text_lines() : smpl_family_joint_names(static_cast<int>(j));
   if (static_cast<int64_t>(m.joint_names.size()) != j) {
     fail(ErrorCode::kBadValue, kLoadStage, path.string(), "atu_joint_names has {} names for {} joints", m.joint_names.size(), j);
   }
-  if (npz.count("atu_shape_names")) m.shape_names = split(npz.at("atu_shape_names").text());
+  if (npz.count("atu_shape_names")) m.shape_names = npz.at("atu_shape_names").text_lines();
   // Reorder check before the maps, which assume a valid tree.
   m.validate();
   if (!get_point_map(npz, "smpl", static_cast<int>(j), static_cast<int>(v), path, m.smpl_joints)) {

@@ -25,7 +25,7 @@ namespace {
 using Vec3 = Eigen::Vector3f;
 
 // Bump when the generated model changes, so stale caches are rebuilt.
-constexpr int kDefaultBodyVersion = 10;
+constexpr int kDefaultBodyVersion = 11;
 constexpr int kShapes = 10;
 constexpr float kStature = 1.70f;
 const char* const kShapeNames[kShapes] = {"height",     "weight",       "shoulder_width", "hip_width", "arm_length",

@@ -18,7 +18,7 @@ namespace atu::body {
 
 struct DefaultBodyOptions {
   float cell = 0.0132f;        // grid spacing in metres (sets the vertex count)
-  int weight_smoothing = 200;  // diffusion iterations for the skinning weights
+  int weight_smoothing = 350;  // diffusion iterations for the skinning weights (fewest folds on CMU mocap)
 };
 
 // Builds the model (about a second on one core).

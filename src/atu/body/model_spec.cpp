@@ -9,6 +9,11 @@ namespace atu::body {
 
 std::filesystem::path default_makehuman_model_path() { return data_dir() / "models" / "makehuman-cmu_mb.npz"; }
 
+bool is_body_model_spec(const std::string& spec) {
+  return spec == "default" || spec == "makehuman" || spec.rfind("makehuman:", 0) == 0 || spec.rfind("smpl:", 0) == 0 ||
+         std::filesystem::path(spec).extension() == ".npz";
+}
+
 BodyModelData load_body_model(const std::string& spec) {
   const std::string stage = "body model";
   if (spec == "default") return default_body();

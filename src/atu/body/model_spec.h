@@ -14,6 +14,10 @@ namespace atu::body {
 // Throws atu::Error naming the spec: unknown kind, missing file, or what the loader rejects.
 BodyModelData load_body_model(const std::string& spec);
 
+// Whether a string is a body model spec (not a mesh file): default, makehuman[:...],
+// smpl:..., or a path ending in .npz.
+bool is_body_model_spec(const std::string& spec);
+
 // Where `makehuman` without a path looks for the compiled model.
 std::filesystem::path default_makehuman_model_path();
 

@@ -44,6 +44,13 @@ int best_vertex(const std::vector<int>& candidates, Score score) {
 
 }  // namespace
 
+int model_joint_of_smpl(const BodyModelData& model, int k) {
+  if (k < 0 || model.smpl_joints.size() == 0 || !model.smpl_joints.valid[k]) return -1;
+  Eigen::Index j;
+  model.smpl_joints.from_joints.row(k).maxCoeff(&j);
+  return model.smpl_joints.from_joints(k, j) > 0.5f ? static_cast<int>(j) : -1;
+}
+
 MatX3f rest_points(const BodyModelData& model, const PointMap& map) {
   const MatX3f joints = model.joint_regressor * model.template_vertices;
   return map.from_joints * joints + map.from_vertices * model.template_vertices;

@@ -22,6 +22,8 @@ PointMap smpl_joint_map_by_name(const BodyModelData& model);
 // Needs model.smpl_joints. Every landmark is valid when the model has the SMPL joints.
 PointMap derive_blazepose_map(const BodyModelData& model);
 
+// The model joint that SMPL joint `smpl_index` is (a one-hot row of model.smpl_joints), or -1.
+int model_joint_of_smpl(const BodyModelData& model, int smpl_index);
 // Rest-pose positions (K,3) of a map's points.
 MatX3f rest_points(const BodyModelData& model, const PointMap& map);
 

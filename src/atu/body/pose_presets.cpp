@@ -14,13 +14,8 @@ Eigen::Vector3f axis_angle(const Eigen::Matrix3f& r) {
   return aa.axis() * aa.angle();
 }
 
-// The model joint an SMPL joint maps to, or -1.
 int model_joint(const BodyModelData& m, const char* smpl_name) {
-  const int k = smpl_joint_index(smpl_name);
-  if (k < 0 || m.smpl_joints.size() == 0 || !m.smpl_joints.valid[k]) return -1;
-  Eigen::Index j;
-  m.smpl_joints.from_joints.row(k).maxCoeff(&j);
-  return m.smpl_joints.from_joints(k, j) > 0.5f ? static_cast<int>(j) : -1;
+  return model_joint_of_smpl(m, smpl_joint_index(smpl_name));
 }
 
 }  // namespace

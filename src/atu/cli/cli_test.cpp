@@ -229,3 +229,86 @@ TEST(Cli, LandmarksOnAPhotoAndAVideoMarkFramesWithoutAPerson) {
 
 }  // namespace
 }  // namespace atu
+
+namespace atu {
+namespace {
+
+TEST(Cli, MotionRetargetExportAndGenerate) {
+  const fs::path bvh = testing::assimp_models_dir() / "BVH" / "01_01.bvh";
+  ATU_REQUIRE_FILE(bvh);
+  const auto dir = testing::fresh_temp_dir("cli_motion");
+  const fs::path motion = dir / "motion.npz";
+  const CommandResult r = run_atu("motion retarget " + bvh.string() + " --model default --fps 30 --duration 2 -o " +
+                                      motion.string() + " --report " + (dir / "report.json").string(),
+                                  dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const nlohmann::json report = nlohmann::json::parse(read_file(dir / "report.json", "test"));
+  EXPECT_EQ(report["frames"], 60);
+  EXPECT_EQ(report["mapping"]["left_shoulder"], "LeftArm");
+  const CommandResult info = run_atu("motion info " + motion.string(), dir);
+  ASSERT_EQ(info.status, 0) << info.err;
+  EXPECT_EQ(nlohmann::json::parse(info.out)["frames"], 60);
+  const CommandResult exported = run_atu("motion export-bvh " + motion.string() + " -o " + (dir / "back.bvh").string(), dir);
+  ASSERT_EQ(exported.status, 0) << exported.err;
+  const CommandResult back_info = run_atu("motion info " + (dir / "back.bvh").string(), dir);
+  EXPECT_EQ(nlohmann::json::parse(back_info.out)["frames"], 60);
+
+  const fs::path video = dir / "video.mp4";
+  const CommandResult g = run_atu("generate --backend mocap --mesh default --motion " + motion.string() +
+                                      " --duration 1 --width 192 --height 320 -o " + video.string() + " --gt " +
+                                      (dir / "gt.npz").string(),
+                                  dir);
+  ASSERT_EQ(g.status, 0) << g.err;
+  const io::Video v = io::read_video(video);
+  EXPECT_EQ(v.frames.size(), 30u);
+  EXPECT_EQ(v.frames[0].width, 192);
+  EXPECT_TRUE(fs::exists(dir / "gt.npz"));
+
+  // Bad input: a truncated BVH, names that match nothing, NaN, zero frames, a plain mesh.
+  const std::string text = read_file(bvh, "test");
+  write_file_atomic(dir / "truncated.bvh", text.substr(0, text.size() / 2), "test");
+  write_file_atomic(dir / "names.bvh",
+                    "HIERARCHY\nROOT A\n{\n OFFSET 0 0 0\n CHANNELS 3 Zrotation Xrotation Yrotation\n End Site\n {\n  OFFSET 0 1 0\n }\n}\n"
+                    "MOTION\nFrames: 1\nFrame Time: 0.01\n0 0 0\n",
+                    "test");
+  write_file_atomic(dir / "nan.bvh",
+                    "HIERARCHY\nROOT A\n{\n OFFSET 0 0 0\n CHANNELS 3 Zrotation Xrotation Yrotation\n End Site\n {\n  OFFSET 0 1 0\n }\n}\n"
+                    "MOTION\nFrames: 1\nFrame Time: 0.01\n0 nan 0\n",
+                    "test");
+  write_file_atomic(dir / "empty.bvh",
+                    "HIERARCHY\nROOT A\n{\n OFFSET 0 0 0\n CHANNELS 3 Zrotation Xrotation Yrotation\n End Site\n {\n  OFFSET 0 1 0\n }\n}\n"
+                    "MOTION\nFrames: 0\nFrame Time: 0.01\n",
+                    "test");
+  for (const char* name : {"truncated.bvh", "names.bvh", "nan.bvh", "empty.bvh"}) {
+    const CommandResult bad = run_atu("motion retarget " + (dir / name).string() + " -o " + (dir / "x.npz").string(), dir);
+    EXPECT_NE(bad.status, 0) << name;
+    EXPECT_EQ(count_error_lines(bad.err), 1) << bad.err;
+    EXPECT_NE(last_line(bad.err).find(name), std::string::npos) << bad.err;
+    EXPECT_FALSE(fs::exists(dir / "x.npz"));
+  }
+  const fs::path mesh = testing::assimp_models_dir() / "Collada/human.zae";
+  const CommandResult not_body = run_atu("generate --mesh " + mesh.string() + " --motion " + bvh.string() + " -o " + (dir / "y.mp4").string(), dir);
+  EXPECT_NE(not_body.status, 0);
+  EXPECT_NE(last_line(not_body.err).find("registration"), std::string::npos) << not_body.err;
+  EXPECT_FALSE(fs::exists(dir / "y.mp4"));
+}
+
+TEST(Cli, PriorTrainAndEvalOnHeldOutFrames) {
+  const fs::path bvh = testing::assimp_models_dir() / "BVH" / "01_01.bvh";
+  ATU_REQUIRE_FILE(bvh);
+  const auto dir = testing::fresh_temp_dir("cli_prior");
+  const CommandResult t = run_atu("prior train --bvh " + bvh.string() + " --steps 50 --neurons 64 -o " +
+                                      (dir / "prior.npz").string() + " --json " + (dir / "train.json").string(),
+                                  dir);
+  ASSERT_EQ(t.status, 0) << t.err;
+  EXPECT_NE(t.err.find("held out"), std::string::npos);
+  const CommandResult e = run_atu("prior eval " + (dir / "prior.npz").string() + " --bvh " + bvh.string(), dir);
+  ASSERT_EQ(e.status, 0) << e.err;
+  const nlohmann::json eval = nlohmann::json::parse(e.out);
+  const nlohmann::json train = nlohmann::json::parse(read_file(dir / "train.json", "test"));
+  EXPECT_EQ(eval["frames"], train["heldout"]["frames"]);  // only the held-out tail
+  EXPECT_NEAR(eval["reconstruction_error_deg"].get<double>(), train["heldout"]["reconstruction_error_deg"].get<double>(), 1e-3);
+}
+
+}  // namespace
+}  // namespace atu

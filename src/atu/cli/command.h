@@ -22,6 +22,10 @@ void add_demo_command(CLI::App& app, Commands& commands);
 void add_body_commands(CLI::App& app, Commands& commands);
 void add_landmarks_commands(CLI::App& app, Commands& commands);
 void add_bench_commands(CLI::App& app, Commands& commands);
+void add_motion_commands(CLI::App& app, Commands& commands);
+void add_generate_command(CLI::App& app, Commands& commands);
+void add_video_commands(CLI::App& app, Commands& commands);
+void add_prior_commands(CLI::App& app, Commands& commands);
 
 // Prints JSON to stdout, or writes it atomically when path is not empty.
 void emit_json(const std::string& text, const std::string& path);

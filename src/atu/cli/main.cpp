@@ -43,6 +43,10 @@ int main(int argc, char** argv) {
   cli::add_render_command(app, commands);
   cli::add_mesh_commands(app, commands);
   cli::add_body_commands(app, commands);
+  cli::add_motion_commands(app, commands);
+  cli::add_generate_command(app, commands);
+  cli::add_video_commands(app, commands);
+  cli::add_prior_commands(app, commands);
   cli::add_landmarks_commands(app, commands);
   cli::add_bench_commands(app, commands);
   cli::add_demo_command(app, commands);

@@ -1,6 +1,6 @@
 atu_layer(io
-  SOURCES image_io.cpp mesh_export.cpp mesh_import.cpp npy.cpp video_io.cpp
+  SOURCES bvh.cpp image_io.cpp mesh_export.cpp mesh_import.cpp npy.cpp video_io.cpp
   DEPS atu_core
   PRIVATE_DEPS assimp::assimp PkgConfig::FFMPEG PkgConfig::STB PkgConfig::LIBZIP)
 
-atu_layer_tests(io SOURCES image_io_test.cpp mesh_io_test.cpp npy_test.cpp video_io_test.cpp)
+atu_layer_tests(io SOURCES bvh_test.cpp image_io_test.cpp mesh_io_test.cpp npy_test.cpp video_io_test.cpp)

@@ -153,6 +153,20 @@ NpyArray make_array(std::vector<int64_t> shape, const std::vector<int64_t>& data
   return make_numeric(std::move(shape), data, DType::kInt64);
 }
 
+std::vector<std::string> NpyArray::text_lines() const {
+  std::vector<std::string> out;
+  std::stringstream ss(text());
+  std::string line;
+  while (std::getline(ss, line)) out.push_back(line);
+  return out;
+}
+
+NpyArray make_text_lines(const std::vector<std::string>& lines) {
+  std::string joined;
+  for (size_t i = 0; i < lines.size(); ++i) joined += (i ? "\n" : "") + lines[i];
+  return make_text(joined);
+}
+
 NpyArray make_text(const std::string& ascii) {
   NpyArray a;
   a.dtype = DType::kUnicode;

@@ -27,6 +27,7 @@ struct NpyArray {
   template <typename T>
   std::vector<T> values(const std::string& source = "") const;
   std::string text() const;  // a kUnicode scalar or 1-element array, as UTF-8 (ASCII)
+  std::vector<std::string> text_lines() const;  // text() split at newlines (make_text_lines)
   std::string dtype_name() const;  // numpy spelling: "<f4", "<i8", "<U6", ...
 };
 
@@ -34,7 +35,9 @@ NpyArray make_array(std::vector<int64_t> shape, const std::vector<float>& data);
 NpyArray make_array(std::vector<int64_t> shape, const std::vector<double>& data);
 NpyArray make_array(std::vector<int64_t> shape, const std::vector<int32_t>& data);
 NpyArray make_array(std::vector<int64_t> shape, const std::vector<int64_t>& data);
-NpyArray make_text(const std::string& ascii);  // a numpy unicode scalar ('<U…', shape ())
+NpyArray make_text(const std::string& ascii);
+// A list of names (joints, clips) as one text scalar, one per line; names hold no newline.
+NpyArray make_text_lines(const std::vector<std::string>& lines);  // a numpy unicode scalar ('<U…', shape ())
 
 // Parses one .npy; source names it in errors. Throws atu::Error (kBadFormat/kUnsupported).
 NpyArray parse_npy(std::string_view bytes, const std::string& source);

@@ -45,21 +45,6 @@ Eigen::Vector3f vector_field(const nlohmann::json& j, const char* key, const std
 
 }  // namespace
 
-render::Camera make_camera(const MatX3f& normalized_vertices, const CameraSettings& s) {
-  if (s.width <= 0 || s.height <= 0 || s.width > 16384 || s.height > 16384) {
-    fail(ErrorCode::kBadValue, "render", "", "image size {}x{} must be between 1 and 16384", s.width, s.height);
-  }
-  if (!(s.vertical_fov_deg > 1 && s.vertical_fov_deg < 170)) {
-    fail(ErrorCode::kBadValue, "render", "", "field of view {} must be in (1, 170) degrees", s.vertical_fov_deg);
-  }
-  const Eigen::AlignedBox3f box = geometry::bounding_box(normalized_vertices);
-  const float distance = s.distance > 0 ? s.distance
-                                        : render::framing_distance(box, s.azimuth_deg, s.elevation_deg,
-                                                                   s.vertical_fov_deg, s.width, s.height);
-  return render::orbit_camera(s.azimuth_deg, s.elevation_deg, distance, s.vertical_fov_deg, s.width, s.height,
-                              box.center());
-}
-
 nlohmann::json view_to_json(const View& view) {
   const render::Camera& c = view.camera;
   nlohmann::json j = {

@@ -18,18 +18,8 @@ struct View {
   std::optional<geometry::Normalization> normalization;  // absent: vertices are already normalised
 };
 
-// How the default camera is placed around a normalised mesh.
-struct CameraSettings {
-  int width = 768;  // the paper's VDM resolution, portrait
-  int height = 1280;
-  float azimuth_deg = 0;    // 0 = front
-  float elevation_deg = 0;
-  float distance = 0;       // <= 0: frame the mesh's bounding box
-  float vertical_fov_deg = 35;
-};
-
-// The camera for a normalised mesh with the given settings.
-render::Camera make_camera(const MatX3f& normalized_vertices, const CameraSettings& settings);
+using render::CameraSettings;
+using render::make_camera;
 
 nlohmann::json view_to_json(const View& view);
 View view_from_json(const nlohmann::json& json, const std::string& source);

@@ -2,6 +2,9 @@
 
 #include <cmath>
 
+#include "atu/core/error.h"
+#include "atu/geometry/triangle_mesh.h"
+
 namespace atu::render {
 namespace {
 constexpr float kDegToRad = static_cast<float>(M_PI / 180.0);
@@ -91,6 +94,21 @@ float framing_distance(const Eigen::AlignedBox3f& box, float azimuth_deg, float 
     (fits(mid) ? hi : lo) = mid;
   }
   return hi;
+}
+
+Camera make_camera(const MatX3f& normalized_vertices, const CameraSettings& s) {
+  if (s.width <= 0 || s.height <= 0 || s.width > 16384 || s.height > 16384) {
+    fail(ErrorCode::kBadValue, "render", "", "image size {}x{} must be between 1 and 16384", s.width, s.height);
+  }
+  if (!(s.vertical_fov_deg > 1 && s.vertical_fov_deg < 170)) {
+    fail(ErrorCode::kBadValue, "render", "", "field of view {} must be in (1, 170) degrees", s.vertical_fov_deg);
+  }
+  const Eigen::AlignedBox3f box = geometry::bounding_box(normalized_vertices);
+  const float distance = s.distance > 0 ? s.distance
+                                        : framing_distance(box, s.azimuth_deg, s.elevation_deg,
+                                                                   s.vertical_fov_deg, s.width, s.height);
+  return orbit_camera(s.azimuth_deg, s.elevation_deg, distance, s.vertical_fov_deg, s.width, s.height,
+                              box.center());
 }
 
 }  // namespace atu::render

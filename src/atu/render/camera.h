@@ -53,4 +53,18 @@ Camera orbit_camera(float azimuth_deg, float elevation_deg, float distance, floa
 float framing_distance(const Eigen::AlignedBox3f& box, float azimuth_deg, float elevation_deg,
                        float vertical_fov_deg, int width, int height, float margin = 0.08f);
 
+// How the default camera is placed around a normalised mesh.
+struct CameraSettings {
+  int width = 768;  // the paper's VDM resolution, portrait
+  int height = 1280;
+  float azimuth_deg = 0;    // 0 = front
+  float elevation_deg = 0;
+  float distance = 0;       // <= 0: frame the mesh's bounding box
+  float vertical_fov_deg = 35;
+};
+
+// The camera for a normalised mesh (framing its bounding box unless distance > 0) with the given settings.
+Camera make_camera(const MatX3f& normalized_vertices, const CameraSettings& settings);
+
+
 }  // namespace atu::render

@@ -1,0 +1,35 @@
+// Anatomical pose regularisers that need no training data: the extreme-bending prior of
+// SMPLify (Bogo et al. 2016), which the paper adds to tracking (L_ex.ben. = sum over elbows
+// and knees of exp(theta_i), theta_i the bend against the joint's natural direction), and
+// per-joint rotation-angle limits.
+//
+// Model-independent: each hinge's flexion axis comes from the model's rest skeleton (the
+// forearm bends forward, +Z; the shin backwards, -Z), so it works for SMPL, MakeHuman and the
+// default body alike.
+#pragma once
+
+#include <vector>
+
+#include <torch/torch.h>
+
+#include "atu/body/body_model_data.h"
+
+namespace atu::body {
+
+struct PoseLimits {
+  std::vector<int> hinge_joints;  // model joints: left/right elbow, left/right knee (those present)
+  torch::Tensor hinge_axes;       // (H,3) float32, unit: positive rotation about it flexes the joint
+  torch::Tensor max_angle;        // (J) float32 radians, the largest plausible rotation of each joint
+};
+
+PoseLimits make_pose_limits(const BodyModelData& model);
+
+// Flexion of each hinge (B,H) in radians (negative: bent backwards), pose (B,J,3) axis-angle.
+torch::Tensor hinge_flexion(const PoseLimits& limits, const torch::Tensor& pose);
+// sum_i exp(-flexion_i) - H (zero at the rest pose, growing fast when a hinge bends the
+// wrong way): (B). Differentiable.
+torch::Tensor extreme_bending_loss(const PoseLimits& limits, const torch::Tensor& pose);
+// sum_j max(0, |theta_j| - max_angle_j)^2: (B). Differentiable (away from |theta| = 0).
+torch::Tensor joint_limit_loss(const PoseLimits& limits, const torch::Tensor& pose);
+
+}  // namespace atu::body
