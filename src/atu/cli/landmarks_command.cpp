@@ -4,7 +4,9 @@
 
 #include "atu/body/joint_names.h"
 #include "atu/body/model_spec.h"
+#include "atu/body/retarget.h"
 #include "atu/cli/command.h"
+#include "atu/io/bvh.h"
 #include "atu/core/error.h"
 #include "atu/core/log.h"
 #include "atu/core/progress.h"
@@ -180,6 +182,8 @@ void add_bench_commands(CLI::App& app, Commands& commands) {
   bench->require_subcommand(1);
   struct Options {
     std::vector<std::string> models{"default"};
+    std::vector<std::string> bvh{"/usr/share/assimp/models/BVH/01_01.bvh", "/usr/share/assimp/models/BVH/01_03.bvh"};
+    int clip_frames = 8;
     std::string json, landmark_model = "full";
   };
   auto o = std::make_shared<Options>();
@@ -188,6 +192,8 @@ void add_bench_commands(CLI::App& app, Commands& commands) {
                    "3D error of joints triangulated from 16 views; and the detection rate on Debian's human.zae");
   lm->add_option("--model", o->models, "Body models to render (repeatable)")->capture_default_str();
   lm->add_option("--landmark-model", o->landmark_model, "lite, full or heavy")->capture_default_str();
+  lm->add_option("--bvh", o->bvh, "Mocap clips whose frames pose the models too (missing files are skipped)")->capture_default_str();
+  lm->add_option("--clip-frames", o->clip_frames, "Frames taken from each clip, evenly spaced")->check(CLI::Range(0, 1000))->capture_default_str();
   lm->add_option("--json", o->json, "Also write the results as JSON");
   commands.push_back({lm, [o] {
     vision::BlazePoseOptions options;
@@ -195,7 +201,20 @@ void add_bench_commands(CLI::App& app, Commands& commands) {
     vision::BlazePose pose(options);
     nlohmann::json results = nlohmann::json::array();
     for (const std::string& spec : o->models) {
-      const eval::LandmarkBenchmarkResult r = eval::benchmark_landmarks(body::load_body_model(spec), pose);
+      const body::BodyModelData model = body::load_body_model(spec);
+      eval::LandmarkBenchmarkOptions bench_options;
+      for (const std::string& clip : o->bvh) {
+        if (!fs::exists(clip) || o->clip_frames == 0) continue;
+        const body::BodyMotion motion = body::retarget_bvh(io::read_bvh(clip), model, {30.0, 0.0, -1.0});
+        for (int k = 0; k < o->clip_frames; ++k) {
+          // Local joint rotations only: the views around the body come from the azimuths.
+          const int f = static_cast<int>((k + 0.5) * motion.num_frames() / o->clip_frames);
+          const torch::Tensor p = motion.pose[f].contiguous();
+          bench_options.extra_poses.push_back(Eigen::Map<const MatX3f>(p.data_ptr<float>(), model.num_joints(), 3));
+        }
+        spdlog::info("{}: {} frames of {} pose {}", spec, o->clip_frames, clip, model.name);
+      }
+      const eval::LandmarkBenchmarkResult r = eval::benchmark_landmarks(model, pose, bench_options);
       std::printf("%s\n", r.summary().c_str());
       results.push_back(r.to_json());
     }
