@@ -312,3 +312,35 @@ TEST(Cli, PriorTrainAndEvalOnHeldOutFrames) {
 
 }  // namespace
 }  // namespace atu
+
+namespace atu {
+namespace {
+
+TEST(Cli, RegisterFitsAndBindsARealMeshAndRejectsABox) {
+  const fs::path mesh = testing::assimp_models_dir() / "Collada/human.zae";
+  ATU_REQUIRE_FILE(mesh);
+  const auto dir = testing::fresh_temp_dir("cli_register");
+  const CommandResult r = run_atu("register " + mesh.string() + " --model default -o " + (dir / "out").string(), dir);
+  if (r.status != 0 && r.err.find("setup.sh") != std::string::npos) GTEST_SKIP() << "BlazePose models not installed";
+  ASSERT_EQ(r.status, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(read_file(dir / "out" / "registration.json", "test"));
+  EXPECT_EQ(j["views_with_person"], 16);
+  EXPECT_LT(j["joint_error_vs_triangulated_m"].get<double>(), 0.06);
+  EXPECT_LT(j["surface_error_m"].get<double>(), 0.03);
+  EXPECT_LT(j["binding"]["max_reconstruction_error"].get<double>(), 1e-5);
+  for (const char* file : {"registration.npz", "binding.npz", "body.ply", "overlay.png"}) {
+    EXPECT_TRUE(fs::exists(dir / "out" / file)) << file;
+  }
+  // A box is not a person.
+  write_file_atomic(dir / "box.obj",
+                    "v -1 -1 -1\nv 1 -1 -1\nv 1 1 -1\nv -1 1 -1\nv -1 -1 1\nv 1 -1 1\nv 1 1 1\nv -1 1 1\n"
+                    "f 1 3 2\nf 1 4 3\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\nf 2 3 7\nf 2 7 6\nf 3 4 8\nf 3 8 7\nf 4 1 5\nf 4 5 8\n",
+                    "test");
+  const CommandResult box = run_atu("register " + (dir / "box.obj").string() + " -o " + (dir / "box").string(), dir);
+  EXPECT_NE(box.status, 0);
+  EXPECT_NE(last_line(box.err).find("no humanoid found in"), std::string::npos) << box.err;
+  EXPECT_FALSE(fs::exists(dir / "box" / "registration.json"));
+}
+
+}  // namespace
+}  // namespace atu

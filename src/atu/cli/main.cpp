@@ -47,6 +47,7 @@ int main(int argc, char** argv) {
   cli::add_generate_command(app, commands);
   cli::add_video_commands(app, commands);
   cli::add_prior_commands(app, commands);
+  cli::add_register_command(app, commands);
   cli::add_landmarks_commands(app, commands);
   cli::add_bench_commands(app, commands);
   cli::add_demo_command(app, commands);
