@@ -4,7 +4,9 @@
 
 #include "atu/body/joint_names.h"
 #include "atu/body/model_spec.h"
+#include "atu/body/body_model.h"
 #include "atu/body/retarget.h"
+#include "atu/eval/registration_benchmark.h"
 #include "atu/cli/command.h"
 #include "atu/io/bvh.h"
 #include "atu/core/error.h"
@@ -227,6 +229,41 @@ void add_bench_commands(CLI::App& app, Commands& commands) {
       results.push_back({{"model", "human.zae"}, {"frames", d.frames}, {"frames_with_person", d.frames_with_person}});
     }
     if (!o->json.empty()) emit_json(nlohmann::json({{"landmarks", results}}).dump(2), o->json);
+  }});
+  struct RegisterOptions {
+    std::string model = "default", json;
+    std::vector<std::string> bvh{"/usr/share/assimp/models/BVH/01_01.bvh", "/usr/share/assimp/models/BVH/01_03.bvh"};
+    eval::RegistrationBenchmarkOptions bench;
+  };
+  auto r = std::make_shared<RegisterOptions>();
+  CLI::App* reg = bench->add_subcommand(
+      "register", "Registration against ground truth: bodies with random shapes and CMU poses, turned, remeshed and "
+                  "noisy, registered from their renders; joint and vertex errors in mm");
+  reg->add_option("--model", r->model, "Body model")->capture_default_str();
+  reg->add_option("--cases", r->bench.cases, "Number of cases")->check(CLI::Range(1, 1000))->capture_default_str();
+  reg->add_option("--seed", r->bench.seed, "Random seed")->capture_default_str();
+  reg->add_option("--bvh", r->bvh, "Clips the poses are drawn from")->capture_default_str();
+  reg->add_option("--p2p-weight", r->bench.registration.p2p_weight, "Weight of the surface term")->capture_default_str();
+  reg->add_option("--surface-iterations", r->bench.registration.surface_iterations, "Iterations of the surface stage")->capture_default_str();
+  reg->add_option("--json", r->json, "Also write the results as JSON");
+  commands.push_back({reg, [r] {
+    for (const std::string& clip : r->bvh) {
+      if (fs::exists(clip)) r->bench.clips.push_back(clip);
+    }
+    const body::BodyModel model(body::load_body_model(r->model));
+    vision::BlazePose pose;
+    const eval::RegistrationBenchmarkResult result = eval::benchmark_registration(model, pose, r->bench);
+    std::printf("%s\n", result.summary().c_str());
+    if (!r->json.empty()) {
+      nlohmann::json cases = nlohmann::json::array();
+      for (const auto& c : result.cases) {
+        cases.push_back({{"clip", c.clip}, {"frame", c.clip_frame}, {"yaw_deg", c.yaw_deg}, {"views_with_person", c.views_with_person},
+                         {"joint_error_m", c.joint_error_m}, {"vertex_error_m", c.vertex_error_m}, {"binding_error", c.binding_error}});
+      }
+      emit_json(nlohmann::json{{"model", result.model}, {"cases", cases}, {"mean_joint_error_m", result.mean_joint_error_m},
+                               {"mean_vertex_error_m", result.mean_vertex_error_m}}.dump(2),
+                r->json);
+    }
   }});
 }
 

@@ -1,4 +1,5 @@
 atu_layer(eval
-  SOURCES landmark_benchmark.cpp
-  DEPS atu_body atu_vision
+  SOURCES landmark_benchmark.cpp registration_benchmark.cpp
+  DEPS atu_fit atu_body atu_vision
   TORCH)
+atu_layer_tests(eval SOURCES registration_benchmark_test.cpp TORCH)

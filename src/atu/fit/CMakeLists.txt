@@ -3,4 +3,4 @@ atu_layer(fit
   DEPS atu_body atu_render atu_vision
   TORCH)
 
-atu_layer_tests(fit SOURCES registration_test.cpp TORCH)
+atu_layer_tests(fit SOURCES binding_test.cpp TORCH)

@@ -30,7 +30,7 @@ struct RegistrationOptions {
   int surface_iterations = 450;
   double learning_rate = 0.01;
   double joint_weight = 1.0;
-  double p2p_weight = 1.0;
+  double p2p_weight = 100.0;  // chosen on `atu bench register` (1: 24 mm vertex error, 100: 15 mm)
   double shape_weight = 1e-5;
   double pose_weight = 1e-5;
   double bending_weight = 1e-5;

@@ -1,5 +1,5 @@
 atu_layer(geometry
-  SOURCES clean_mesh.cpp closest_point.cpp edge_topology.cpp normalize.cpp orient_faces.cpp point_index.cpp primitives.cpp
+  SOURCES clean_mesh.cpp closest_point.cpp edge_topology.cpp normalize.cpp orient_faces.cpp point_index.cpp primitives.cpp subdivide.cpp
           remove_degenerate_faces.cpp self_intersection.cpp split_nonmanifold.cpp surface_nets.cpp triangle_mesh.cpp weld_vertices.cpp
   DEPS atu_core)
 
