@@ -136,9 +136,7 @@ void add_prior_commands(CLI::App& app, Commands& commands) {
     options.training_frames_of = &trained;
     const body::PoseDataset data = body::make_pose_dataset(model, clips, options);
     if (data.joint_names != p.joint_names()) {
-      // A prior for another joint set (VPoser on SMPL's 21 body joints): pick its joints.
-      const std::vector<int64_t> index = p.model_joints(model);
-      (void)index;
+      // A prior for another joint set (VPoser covers SMPL's 21 body joints, not the hands).
       fail(ErrorCode::kUnsupported, "prior eval", e->prior, "the prior's joints differ from model {}'s non-root joints",
            model.name);
     }

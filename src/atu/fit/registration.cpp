@@ -70,7 +70,6 @@ Registration register_body(const body::BodyModel& model, const MatX3f& vertices,
   torch::Tensor translation = torch::tensor({similarity(0, 3), similarity(1, 3), similarity(2, 3)}).view({1, 3}).requires_grad_(true);
   torch::Tensor log_scale = torch::full({1}, std::log(s0)).requires_grad_(true);
   torch::Tensor betas = torch::zeros({1, S}).requires_grad_(true);
-  const int K = prior ? prior->num_joints() : J - 1;
   torch::Tensor latent = prior ? torch::zeros({1, prior->latent_size()}).requires_grad_(true) : torch::Tensor();
   torch::Tensor body_pose = prior ? torch::Tensor() : torch::zeros({1, J - 1, 3}).requires_grad_(true);
   std::vector<int64_t> prior_joints;
@@ -83,7 +82,6 @@ Registration register_body(const body::BodyModel& model, const MatX3f& vertices,
     torch::Tensor pose = torch::zeros({1, J, 3});
     return pose.index_copy(1, torch::tensor(prior_joints, torch::kInt64), decoded);
   };
-  (void)K;
 
   // Input surface samples and the reverse-direction index.
   const int n = static_cast<int>(vertices.rows());
