@@ -5,6 +5,15 @@ atu_layer(body
   PRIVATE_DEPS ZLIB::ZLIB
   TORCH)
 
-atu_layer_tests(body SOURCES test_models.cpp body_test_util.cpp body_model_test.cpp default_body_test.cpp makehuman_test.cpp pose_limits_test.cpp pose_prior_test.cpp retarget_test.cpp rotation_test.cpp smpl_npz_test.cpp TORCH)
+if(ATU_BUILD_TESTS)
+  # Small models the tests write (the SMPL layout without SMPL's licence), for body's and
+  # higher layers' tests.
+  add_library(atu_body_testing STATIC test_models.cpp)
+  target_link_libraries(atu_body_testing PUBLIC atu_body)
+  target_compile_options(atu_body_testing PRIVATE ${ATU_WARNINGS})
+  target_precompile_headers(atu_body_testing PRIVATE <torch/torch.h>)
+endif()
+
+atu_layer_tests(body DEPS atu_body_testing SOURCES body_test_util.cpp body_model_test.cpp default_body_test.cpp makehuman_test.cpp pose_limits_test.cpp pose_prior_test.cpp retarget_test.cpp rotation_test.cpp smpl_npz_test.cpp TORCH)
 
 atu_benchmark(body_model_benchmark SOURCES body_model_benchmark.cpp DEPS atu_body)

@@ -27,74 +27,6 @@ BodyModelData smpl_like() {
   return m;
 }
 
-// Writes m in the official key layout; fortran: store arrays column-major as float64 with
-// int64 faces (chumpy-converted files), otherwise C order float32 with uint32 faces and the
-// root's parent as 4294967295.
-void write_official(const fs::path& path, const BodyModelData& m, bool fortran, const std::string& drop = "",
-                    bool nan = false, bool bad_shape = false) {
-  const int64_t v = m.num_vertices(), j = m.num_joints(), s = m.num_shapes(), p = m.pose_correctives.cols();
-  auto pack = [&](const float* data, std::vector<int64_t> shape) {
-    // data is C order for `shape`; produce the requested layout and dtype.
-    const int64_t n = std::accumulate(shape.begin(), shape.end(), int64_t{1}, std::multiplies<int64_t>());
-    std::vector<double> values(data, data + n);
-    if (nan) values[n / 2] = std::nan("");
-    if (!fortran) return io::make_array(shape, std::vector<float>(values.begin(), values.end()));
-    std::vector<double> f(values.size());
-    std::vector<int64_t> index(shape.size(), 0);
-    for (int64_t i = 0; i < n; ++i) {
-      int64_t offset = 0, stride = 1;
-      for (size_t k = 0; k < shape.size(); ++k) {
-        offset += index[k] * stride;
-        stride *= shape[k];
-      }
-      f[offset] = values[i];
-      for (size_t k = shape.size(); k-- > 0;) {
-        if (++index[k] < shape[k]) break;
-        index[k] = 0;
-      }
-    }
-    io::NpyArray a = io::make_array(shape, f);
-    a.fortran_order = true;
-    return a;
-  };
-  io::NpzArchive npz;
-  npz["v_template"] = pack(m.template_vertices.data(), {v, bad_shape ? 2 : 3});
-  npz["J_regressor"] = pack(m.joint_regressor.data(), {j, v});
-  npz["weights"] = pack(m.skinning_weights.data(), {v, j});
-  npz["shapedirs"] = pack(m.shape_directions.data(), {v, 3, s});
-  npz["posedirs"] = pack(m.pose_correctives.data(), {v, 3, p});
-  if (fortran) {
-    npz["f"] = io::make_array({m.faces.rows(), 3}, std::vector<int64_t>(m.faces.data(), m.faces.data() + m.faces.size()));
-    std::vector<int64_t> tree(static_cast<size_t>(2 * j));
-    for (int64_t k = 0; k < j; ++k) {
-      tree[k] = m.parents[k];
-      tree[j + k] = k;
-    }
-    npz["kintree_table"] = io::make_array({2, j}, tree);
-  } else {
-    std::vector<uint32_t> faces(m.faces.data(), m.faces.data() + m.faces.size());
-    io::NpyArray f;
-    f.shape = {m.faces.rows(), 3};
-    f.dtype = io::DType::kUInt32;
-    f.item_size = 4;
-    f.bytes.assign(reinterpret_cast<const char*>(faces.data()), faces.size() * 4);
-    npz["f"] = f;
-    io::NpyArray tree;
-    tree.shape = {2, j};
-    tree.dtype = io::DType::kUInt32;
-    tree.item_size = 4;
-    std::vector<uint32_t> t(static_cast<size_t>(2 * j));
-    for (int64_t k = 0; k < j; ++k) {
-      t[k] = m.parents[k] < 0 ? 4294967295u : static_cast<uint32_t>(m.parents[k]);
-      t[j + k] = static_cast<uint32_t>(k);
-    }
-    tree.bytes.assign(reinterpret_cast<const char*>(t.data()), t.size() * 4);
-    npz["kintree_table"] = tree;
-  }
-  if (!drop.empty()) npz.erase(drop);
-  io::write_npz(path, npz);
-}
-
 std::string load_error(const fs::path& path) {
   try {
     load_body_model("smpl:" + path.string());
@@ -109,7 +41,7 @@ TEST(SmplNpz, OfficialLayoutsLoadAndPoseLikeTheOriginal) {
   const BodyModelData original = smpl_like();
   for (bool fortran : {false, true}) {
     const fs::path path = dir / (fortran ? "smpl_fortran.npz" : "smpl_c.npz");
-    write_official(path, original, fortran);
+    testing::write_smpl_npz(path, original, fortran);
     const BodyModelData loaded = load_body_model("smpl:" + path.string());
     EXPECT_EQ(loaded.num_vertices(), original.num_vertices());
     EXPECT_EQ(loaded.parents, original.parents);
@@ -132,7 +64,7 @@ TEST(SmplNpz, SmplHAndSmplXJointCountsGetTheirNames) {
     for (int j = 22; j < joints; ++j) m.parents.push_back(j < 22 + (joints - 22) / 2 ? 20 : 21);
     m.pose_correctives = MatXf::Zero(3 * m.num_vertices(), 9 * (joints - 1));
     const fs::path path = dir / ("m" + std::to_string(joints) + ".npz");
-    write_official(path, m, false);
+    testing::write_smpl_npz(path, m, false);
     const BodyModelData loaded = load_body_model("smpl:" + path.string());
     EXPECT_EQ(loaded.num_joints(), joints);
     EXPECT_EQ(loaded.joint_names[21], "right_wrist");
@@ -162,11 +94,11 @@ TEST(SmplNpz, AtuLayoutRoundTrips) {
 TEST(SmplNpz, BadFilesNameTheKey) {
   const auto dir = atu::testing::fresh_temp_dir("smpl_bad");
   const BodyModelData m = smpl_like();
-  write_official(dir / "no_weights.npz", m, false, "weights");
+  testing::write_smpl_npz(dir / "no_weights.npz", m, false, "weights");
   EXPECT_NE(load_error(dir / "no_weights.npz").find("'weights'"), std::string::npos) << load_error(dir / "no_weights.npz");
-  write_official(dir / "nan.npz", m, false, "", /*nan=*/true);
+  testing::write_smpl_npz(dir / "nan.npz", m, false, "", /*nan=*/true);
   EXPECT_NE(load_error(dir / "nan.npz").find("NaN"), std::string::npos) << load_error(dir / "nan.npz");
-  write_official(dir / "shape.npz", m, true, "", false, /*bad_shape=*/true);
+  testing::write_smpl_npz(dir / "shape.npz", m, true, "", false, /*bad_shape=*/true);
   EXPECT_NE(load_error(dir / "shape.npz").find("v_template"), std::string::npos) << load_error(dir / "shape.npz");
   EXPECT_NE(load_error(dir / "missing.npz").find("missing.npz"), std::string::npos);
   EXPECT_THROW(load_body_model("smpl:"), Error);

@@ -1,8 +1,11 @@
 #include "atu/body/test_models.h"
 
+#include <functional>
+#include <numeric>
 #include <random>
 
 #include "atu/geometry/primitives.h"
+#include "atu/io/npy.h"
 
 namespace atu::body::testing {
 
@@ -51,6 +54,74 @@ BodyModelData chain_model(int joints, int shapes, bool pose_correctives, unsigne
     for (int i = 0; i < m.pose_correctives.size(); ++i) m.pose_correctives.data()[i] = 0.1f * normal(rng);
   }
   return m;
+}
+
+// Writes m in the official key layout; fortran: store arrays column-major as float64 with
+// int64 faces (chumpy-converted files), otherwise C order float32 with uint32 faces and the
+// root's parent as 4294967295.
+void write_smpl_npz(const std::filesystem::path& path, const BodyModelData& m, bool fortran, const std::string& drop,
+                    bool nan, bool bad_shape) {
+  const int64_t v = m.num_vertices(), j = m.num_joints(), s = m.num_shapes(), p = m.pose_correctives.cols();
+  auto pack = [&](const float* data, std::vector<int64_t> shape) {
+    // data is C order for `shape`; produce the requested layout and dtype.
+    const int64_t n = std::accumulate(shape.begin(), shape.end(), int64_t{1}, std::multiplies<int64_t>());
+    std::vector<double> values(data, data + n);
+    if (nan) values[n / 2] = std::nan("");
+    if (!fortran) return io::make_array(shape, std::vector<float>(values.begin(), values.end()));
+    std::vector<double> f(values.size());
+    std::vector<int64_t> index(shape.size(), 0);
+    for (int64_t i = 0; i < n; ++i) {
+      int64_t offset = 0, stride = 1;
+      for (size_t k = 0; k < shape.size(); ++k) {
+        offset += index[k] * stride;
+        stride *= shape[k];
+      }
+      f[offset] = values[i];
+      for (size_t k = shape.size(); k-- > 0;) {
+        if (++index[k] < shape[k]) break;
+        index[k] = 0;
+      }
+    }
+    io::NpyArray a = io::make_array(shape, f);
+    a.fortran_order = true;
+    return a;
+  };
+  io::NpzArchive npz;
+  npz["v_template"] = pack(m.template_vertices.data(), {v, bad_shape ? 2 : 3});
+  npz["J_regressor"] = pack(m.joint_regressor.data(), {j, v});
+  npz["weights"] = pack(m.skinning_weights.data(), {v, j});
+  npz["shapedirs"] = pack(m.shape_directions.data(), {v, 3, s});
+  npz["posedirs"] = pack(m.pose_correctives.data(), {v, 3, p});
+  if (fortran) {
+    npz["f"] = io::make_array({m.faces.rows(), 3}, std::vector<int64_t>(m.faces.data(), m.faces.data() + m.faces.size()));
+    std::vector<int64_t> tree(static_cast<size_t>(2 * j));
+    for (int64_t k = 0; k < j; ++k) {
+      tree[k] = m.parents[k];
+      tree[j + k] = k;
+    }
+    npz["kintree_table"] = io::make_array({2, j}, tree);
+  } else {
+    std::vector<uint32_t> faces(m.faces.data(), m.faces.data() + m.faces.size());
+    io::NpyArray f;
+    f.shape = {m.faces.rows(), 3};
+    f.dtype = io::DType::kUInt32;
+    f.item_size = 4;
+    f.bytes.assign(reinterpret_cast<const char*>(faces.data()), faces.size() * 4);
+    npz["f"] = f;
+    io::NpyArray tree;
+    tree.shape = {2, j};
+    tree.dtype = io::DType::kUInt32;
+    tree.item_size = 4;
+    std::vector<uint32_t> t(static_cast<size_t>(2 * j));
+    for (int64_t k = 0; k < j; ++k) {
+      t[k] = m.parents[k] < 0 ? 4294967295u : static_cast<uint32_t>(m.parents[k]);
+      t[j + k] = static_cast<uint32_t>(k);
+    }
+    tree.bytes.assign(reinterpret_cast<const char*>(t.data()), t.size() * 4);
+    npz["kintree_table"] = tree;
+  }
+  if (!drop.empty()) npz.erase(drop);
+  io::write_npz(path, npz);
 }
 
 }  // namespace atu::body::testing

@@ -71,7 +71,7 @@ RegistrationBenchmarkResult benchmark_registration(const body::BodyModel& model,
     const vision::MultiViewLandmarks landmarks = vision::triangulate_mesh_landmarks(input, mesh.faces, pose);
     rc.views_with_person = landmarks.views_with_person;
     torch::AutoGradMode grad(true);
-    const fit::Registration r = fit::register_body(model, input, landmarks, nullptr, options.registration);
+    const fit::Registration r = fit::register_body(model, input, landmarks, options.prior, options.registration);
     const torch::Tensor gj = model.smpl_joints(truth)[0].contiguous();
     const MatX3f gt_joints = norm.apply(Eigen::Map<const MatX3f>(gj.data_ptr<float>(), 24, 3));
     rc.joint_error_m = (r.body_joints - gt_joints).rowwise().norm().mean() / norm.scale;

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "atu/body/body_model.h"
+#include "atu/body/pose_prior.h"
 #include "atu/fit/registration.h"
 #include "atu/vision/blazepose.h"
 
@@ -21,6 +22,7 @@ struct RegistrationBenchmarkOptions {
   float max_yaw_deg = 40.0f;
   std::vector<std::filesystem::path> clips;  // CMU frames are drawn from these
   fit::RegistrationOptions registration;
+  const body::PosePrior* prior = nullptr;  // registration in the prior's latent when set
 };
 
 struct RegistrationCase {

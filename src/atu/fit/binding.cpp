@@ -1,11 +1,14 @@
 #include "atu/fit/binding.h"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <deque>
 
 #include "atu/core/error.h"
 #include "atu/core/log.h"
 #include "atu/geometry/closest_point.h"
+#include "atu/geometry/triangle_mesh.h"
 
 namespace atu::fit {
 namespace {
@@ -36,17 +39,6 @@ void project_on_face(const Eigen::Vector3f& p, const MatX3f& v, const MatX3i& f,
   gamma = {1 - beta - g, beta, g};
 }
 
-MatX3f vertex_normals(const MatX3f& v, const MatX3i& f) {
-  MatX3f n = MatX3f::Zero(v.rows(), 3);
-  for (Eigen::Index i = 0; i < f.rows(); ++i) {
-    const Eigen::RowVector3f a = v.row(f(i, 0)), b = v.row(f(i, 1)), c = v.row(f(i, 2));
-    const Eigen::RowVector3f fn = (b - a).cross(c - a);  // area weighted
-    for (int k = 0; k < 3; ++k) n.row(f(i, k)) += fn;
-  }
-  n.rowwise().normalize();
-  return n;
-}
-
 }  // namespace
 
 Binding bind_mesh(const MatX3f& mesh_vertices, const MatX3i& mesh_faces, const MatX3f& body_vertices,
@@ -57,10 +49,11 @@ Binding bind_mesh(const MatX3f& mesh_vertices, const MatX3i& mesh_faces, const M
   b.face.assign(static_cast<size_t>(V), -1);
   b.barycentric.resize(V, 3);
   b.offset.assign(static_cast<size_t>(V), 0.0f);
-  const MatX3f normals = vertex_normals(mesh_vertices, mesh_faces);
+  const MatX3f normals = geometry::vertex_normals(mesh_vertices, mesh_faces);
   std::vector<float> distance(static_cast<size_t>(V));
   std::vector<char> outlier(static_cast<size_t>(V), 0);
   int opposite = 0;
+  std::array<int, 6> angle_histogram{};  // 0-15, 15-30, 30-45, 45-90, 90-135, 135-180 degrees
   const float cos_limit = std::cos(options.max_normal_angle_deg * static_cast<float>(M_PI) / 180.0f);
   for (Eigen::Index v = 0; v < V; ++v) {
     const Eigen::Vector3f p = mesh_vertices.row(v).transpose();
@@ -75,6 +68,8 @@ Binding bind_mesh(const MatX3f& mesh_vertices, const MatX3i& mesh_faces, const M
       ++b.filtered_distance;
     } else {
       const float cos_angle = normals.row(v).dot(face_normal(body_vertices, body_faces, c.face).transpose());
+      const float degrees = std::acos(std::clamp(cos_angle, -1.0f, 1.0f)) * 180.0f / static_cast<float>(M_PI);
+      ++angle_histogram[degrees < 45 ? static_cast<size_t>(degrees / 15) : std::min<size_t>(5, 2 + static_cast<size_t>(degrees / 45))];
       if (cos_angle < 0) ++opposite;
       if (cos_angle < cos_limit) {
         outlier[v] = 1;
@@ -82,6 +77,8 @@ Binding bind_mesh(const MatX3f& mesh_vertices, const MatX3i& mesh_faces, const M
       }
     }
   }
+  spdlog::debug("binding: normal angles 0-15 {}, 15-30 {}, 30-45 {}, 45-90 {}, 90-135 {}, 135-180 {}", angle_histogram[0],
+                angle_histogram[1], angle_histogram[2], angle_histogram[3], angle_histogram[4], angle_histogram[5]);
   // Neighbourhood statistics of the distances over each vertex's one-ring.
   std::vector<std::vector<int>> ring(static_cast<size_t>(V));
   for (Eigen::Index f = 0; f < mesh_faces.rows(); ++f) {

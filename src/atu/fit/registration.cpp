@@ -177,6 +177,7 @@ Registration register_body(const body::BodyModel& model, const MatX3f& vertices,
   result.body_vertices = to_matrix(out.vertices[0]);
   result.body_joints = to_matrix(model.smpl_joints(out)[0]);
   const torch::Tensor lm = model.blazepose_landmarks(out);
+  result.body_landmarks = to_matrix(lm[0]);
   result.landmark_error = ((lm - target_t).norm(2, 2) * weight_t).sum().item<double>();
   const geometry::PointIndex body_index(result.body_vertices);
   double sum = 0;

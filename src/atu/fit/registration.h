@@ -54,6 +54,7 @@ struct Registration {
   double scale = 1.0;
   MatX3f body_vertices;           // (V,3) the fitted body, normalised frame
   MatX3f body_joints;             // (24,3) its SMPL joints
+  MatX3f body_landmarks;          // (33,3) its BlazePose points
   double landmark_error = 0;      // confidence-weighted mean distance to the triangulated landmarks
   double surface_error = 0;       // mean distance input vertex -> nearest body vertex
   std::vector<StageReport> stages;

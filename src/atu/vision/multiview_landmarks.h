@@ -27,6 +27,7 @@ struct MultiViewLandmarks {
   std::vector<render::Camera> cameras;
   std::vector<PoseResult> views;         // BlazePose in each view
   int views_with_person = 0;
+  int views_swapped = 0;                 // views whose left and right labels were swapped to agree
   std::array<TriangulatedPoint, 33> landmarks;  // in the mesh's frame
   MappedJoints joints;                    // the 24 SMPL joints from them (metres if the mesh is)
 };

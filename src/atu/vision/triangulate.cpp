@@ -38,44 +38,89 @@ double reprojection_error(const render::Camera& c, const Eigen::Vector3d& x, con
 TriangulatedPoint triangulate(const std::vector<render::Camera>& cameras, const std::vector<Observation>& obs,
                               const TriangulationOptions& options) {
   TriangulatedPoint out;
-  std::vector<char> use(obs.size(), 0);
-  int candidates = 0;
+  std::vector<size_t> candidates;
   for (size_t i = 0; i < obs.size(); ++i) {
-    use[i] = obs[i].confidence >= options.min_confidence;
-    candidates += use[i];
+    if (obs[i].confidence >= options.min_confidence) candidates.push_back(i);
   }
-  if (candidates < 2) return out;
-  // Drop the worst view while it is an outlier and at least two remain.
-  Eigen::Vector3d x = solve_dlt(cameras, obs, use);
-  for (;;) {
-    int worst = -1;
-    double worst_error = 0;
-    for (size_t i = 0; i < obs.size(); ++i) {
-      if (!use[i]) continue;
-      const render::Camera& c = cameras[obs[i].view];
-      const double e = reprojection_error(c, x, obs[i].pixel) / c.height;
-      if (e > worst_error) {
-        worst_error = e;
-        worst = static_cast<int>(i);
+  if (candidates.size() < 2) return out;
+  const auto error_fraction = [&](size_t i, const Eigen::Vector3d& x) {
+    const render::Camera& c = cameras[obs[i].view];
+    return reprojection_error(c, x, obs[i].pixel) / c.height;
+  };
+  // The views that agree with x, and their summed confidence.
+  const auto consensus = [&](const Eigen::Vector3d& x, std::vector<char>& use) {
+    use.assign(obs.size(), 0);
+    double score = 0;
+    for (size_t i : candidates) {
+      if (x.allFinite() && error_fraction(i, x) <= options.max_error_fraction) {
+        use[i] = 1;
+        score += obs[i].confidence;
       }
     }
-    int kept = 0;
-    for (char u : use) kept += u;
-    if (worst < 0 || worst_error <= options.max_error_fraction || kept <= 2) break;
-    use[worst] = 0;
-    x = solve_dlt(cameras, obs, use);
+    return score;
+  };
+  // Hypotheses from every pair of views (16 views: 120 small solves), so that a label swapped
+  // in many views cannot pull the least-squares point off every view; keep the pair with the
+  // most confident consensus, then re-solve from its inliers until the set settles.
+  std::vector<char> best_use, use, pair(obs.size(), 0);
+  double best_score = -1;
+  for (size_t a = 0; a < candidates.size(); ++a) {
+    for (size_t b = a + 1; b < candidates.size(); ++b) {
+      std::fill(pair.begin(), pair.end(), 0);
+      pair[candidates[a]] = pair[candidates[b]] = 1;
+      const double score = consensus(solve_dlt(cameras, obs, pair), use);
+      if (score > best_score) {
+        best_score = score;
+        best_use = use;
+      }
+    }
+  }
+  int kept = 0;
+  for (char u : best_use) kept += u;
+  Eigen::Vector3d x;
+  if (kept < 2) {
+    // No two views agree: fall back to dropping the worst view of the joint solution.
+    best_use.assign(obs.size(), 0);
+    for (size_t i : candidates) best_use[i] = 1;
+    x = solve_dlt(cameras, obs, best_use);
+    for (;;) {
+      int worst = -1;
+      double worst_error = 0;
+      kept = 0;
+      for (size_t i : candidates) {
+        if (!best_use[i]) continue;
+        ++kept;
+        const double e = error_fraction(i, x);
+        if (e > worst_error) {
+          worst_error = e;
+          worst = static_cast<int>(i);
+        }
+      }
+      if (worst < 0 || worst_error <= options.max_error_fraction || kept <= 2) break;
+      best_use[worst] = 0;
+      x = solve_dlt(cameras, obs, best_use);
+    }
+  } else {
+    for (int round = 0; round < 4; ++round) {
+      x = solve_dlt(cameras, obs, best_use);
+      consensus(x, use);
+      int n = 0;
+      for (char u : use) n += u;
+      if (n < 2 || use == best_use) break;
+      best_use = use;
+    }
   }
   double confidence = 0, error = 0;
   for (size_t i = 0; i < obs.size(); ++i) {
-    if (!use[i]) continue;
+    if (!best_use[i]) continue;
     ++out.inliers;
     confidence += obs[i].confidence;
     error += reprojection_error(cameras[obs[i].view], x, obs[i].pixel);
   }
   out.position = x;
   out.valid = out.inliers >= 2 && x.allFinite();
-  out.mean_error_px = error / out.inliers;
-  out.confidence = out.valid ? confidence / out.inliers * out.inliers / static_cast<double>(candidates) : 0.0;
+  out.mean_error_px = out.inliers ? error / out.inliers : 0.0;
+  out.confidence = out.valid ? confidence / static_cast<double>(candidates.size()) : 0.0;
   return out;
 }
 

@@ -1,6 +1,7 @@
 // Multi-view triangulation of landmarks: confidence-weighted DLT over the views that see a
-// point, with outlier views (a swapped left/right, a wrong detection) rejected by their
-// reprojection error and the point re-solved from the rest.
+// point. Outlier views (a swapped left/right, a wrong detection) are rejected by consensus:
+// every pair of views proposes a point, the one most confident views agree with (reprojection
+// error under a fraction of the image height) wins, and the point is re-solved from them.
 #pragma once
 
 #include <vector>
