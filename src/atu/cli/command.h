@@ -27,6 +27,7 @@ void add_generate_command(CLI::App& app, Commands& commands);
 void add_video_commands(CLI::App& app, Commands& commands);
 void add_prior_commands(CLI::App& app, Commands& commands);
 void add_register_command(CLI::App& app, Commands& commands);
+void add_track_commands(CLI::App& app, Commands& commands);  // after add_bench_commands
 
 // Prints JSON to stdout, or writes it atomically when path is not empty.
 void emit_json(const std::string& text, const std::string& path);

@@ -50,6 +50,7 @@ int main(int argc, char** argv) {
   cli::add_register_command(app, commands);
   cli::add_landmarks_commands(app, commands);
   cli::add_bench_commands(app, commands);
+  cli::add_track_commands(app, commands);
   cli::add_demo_command(app, commands);
 
   try {

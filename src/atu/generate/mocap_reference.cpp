@@ -62,15 +62,18 @@ MocapReference plan_mocap_reference(const body::BodyModel& model, const body::Bo
   const body::BodyModelData& data = model.data();
   MocapReference ref;
 
-  // The view: the rest pose normalised and framed as `atu render` frames any mesh.
+  // The view: the rest pose (with the clip's shape) normalised and framed as `atu render`
+  // frames any mesh.
+  const torch::Tensor betas = clip.betas.defined() ? clip.betas.to(torch::kFloat32).view({1, -1}) : model.zero_betas(1);
+  const body::BodyOutput rest = model.rest(betas);
   geometry::TriangleMesh rest_mesh;
-  rest_mesh.vertices = data.template_vertices;
+  rest_mesh.vertices = to_matrix(rest.vertices[0]);
   rest_mesh.faces = data.faces;
   ref.normalization = geometry::compute_normalization(rest_mesh, geometry::UpAxis::kPosY);
-  ref.camera = render::make_camera(ref.normalization.apply(data.template_vertices), options.camera);
+  ref.camera = render::make_camera(ref.normalization.apply(rest_mesh.vertices), options.camera);
 
   const int F = clip.num_frames();
-  const torch::Tensor rest_joints = model.rest(model.zero_betas(1)).joints[0].to(torch::kFloat64);  // (J,3)
+  const torch::Tensor rest_joints = rest.joints[0].to(torch::kFloat64);  // (J,3)
   const torch::Tensor root_rest = rest_joints[0];
   torch::Tensor R = clip.global_rotation.to(torch::kFloat64).clone();  // (F,3,3)
   torch::Tensor T = clip.translation.to(torch::kFloat64).clone();      // (F,3)
@@ -128,7 +131,9 @@ Image render_reference_frame(const body::BodyModel& model, const MocapReference&
 
 Image render_conditioning(const body::BodyModel& model, const MocapReference& reference,
                           const render::ShadeOptions& shade) {
-  return render::render_shaded(reference.normalization.apply(model.data().template_vertices), model.data().faces,
+  torch::NoGradGuard no_grad;
+  const body::BodyOutput rest = model.rest(reference.motion.betas.to(torch::kFloat32).view({1, -1}));
+  return render::render_shaded(reference.normalization.apply(to_matrix(rest.vertices[0])), model.data().faces,
                                reference.camera, shade);
 }
 

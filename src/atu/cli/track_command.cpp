@@ -1,0 +1,137 @@
+// `atu track`: video tracking and motion transfer onto a registered mesh; `atu bench
+// tracking`: the paper's tracking benchmark on reference-generator videos.
+#include <cstdio>
+#include <cstdlib>
+
+#include "atu/body/model_spec.h"
+#include "atu/body/pose_prior.h"
+#include "atu/cli/command.h"
+#include "atu/core/error.h"
+#include "atu/core/log.h"
+#include "atu/core/atomic_file.h"
+#include "atu/eval/tracking_benchmark.h"
+#include "atu/io/video_io.h"
+#include "atu/pipeline/input_mesh.h"
+#include "atu/pipeline/registration_stage.h"
+#include "atu/pipeline/tracking_stage.h"
+
+namespace atu::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+// The tracker's options every command that tracks exposes.
+void add_tracker_options(CLI::App* sub, fit::TrackerOptions& t) {
+  sub->add_option("--iterations", t.iterations, "Adam iterations (the paper: up to 4000)")->check(CLI::Range(1, 100000))->capture_default_str();
+  sub->add_option("--batch", t.batch, "Consecutive frames per step")->check(CLI::Range(1, 256))->capture_default_str();
+  sub->add_option("--lr", t.learning_rate, "Learning rate of the trajectory MLPs")->capture_default_str();
+  sub->add_option("--per-frame-lr", t.per_frame_learning_rate, "Learning rate of per-frame parameters and offsets")->capture_default_str();
+  sub->add_option("--gm-sigma", t.gm_sigma, "Geman-McClure scale of the landmark term, image heights")->capture_default_str();
+  sub->add_option("--joint-weight", t.joint_weight, "Weight of the landmark term")->capture_default_str();
+  sub->add_option("--silhouette-weight", t.silhouette_weight, "Weight of the silhouette term")->capture_default_str();
+  sub->add_option("--temporal-weight", t.temporal_weight, "Weight of the temporal term")->capture_default_str();
+  sub->add_option("--bending-weight", t.bending_weight, "Weight of the extreme-bending term")->capture_default_str();
+  sub->add_option("--pose-weight", t.pose_weight, "Weight of the pose prior term")->capture_default_str();
+  sub->add_option("--limit-weight", t.limit_weight, "Weight of the joint-angle limits")->capture_default_str();
+  sub->add_option("--arap-weight", t.arap_weight, "Weight of ARAP on the deformed mesh (with offsets)")->capture_default_str();
+  sub->add_flag("--offsets,!--no-offsets", t.offsets, "Per-vertex offsets on the deformed mesh, regularised by ARAP")->capture_default_str();
+  sub->add_option("--converge-window", t.converge_window, "Stop when a window's mean loss improves < 0.1% (0: never)")->capture_default_str();
+  sub->add_option("--seed", t.seed, "Random seed")->capture_default_str();
+}
+
+}  // namespace
+
+void add_track_commands(CLI::App& app, Commands& commands) {
+  struct Options {
+    std::string mesh, video, registration, output, model = "default", prior, up = "auto", camera;
+    pipeline::TrackingStageOptions stage;
+    bool frames = true;
+    int max_frames = -1;
+  };
+  auto o = std::make_shared<Options>();
+  CLI::App* sub = app.add_subcommand(
+      "track", "Track a video of the mesh with the registered body model as a deformation proxy (landmarks, silhouettes, "
+               "temporal and pose terms); writes per-frame parameters and per-frame meshes");
+  sub->add_option("--mesh", o->mesh, "The input mesh (as registered)")->required();
+  sub->add_option("--video", o->video, "The video (file or folder of frames); frame 0 should be the conditioning render")->required();
+  sub->add_option("--registration", o->registration, "Output folder of atu register")->required();
+  sub->add_option("--model", o->model, "Body model spec (the one registered)")->capture_default_str();
+  sub->add_option("--prior", o->prior, "Pose prior .npz for the pose term");
+  sub->add_option("--up", o->up, "Up axis of the mesh file")->capture_default_str();
+  sub->add_option("--camera", o->camera, "View file (atu render --camera-out) the video was made from");
+  sub->add_option("--width", o->stage.width, "Working width")->capture_default_str();
+  sub->add_option("--height", o->stage.height, "Working height")->capture_default_str();
+  sub->add_option("--max-frames", o->max_frames, "Track only the first frames");
+  sub->add_flag("!--no-frames", o->frames, "Do not write frames/*.ply");
+  sub->add_flag("--resume", o->stage.tracker.resume, "Continue from <output>/checkpoint.pt when it exists");
+  sub->add_option("--checkpoint-every", o->stage.tracker.checkpoint_every, "Iterations between checkpoints")->capture_default_str();
+  add_tracker_options(sub, o->stage.tracker);
+  sub->add_option("-o,--output", o->output, "Output folder")->required();
+  commands.push_back({sub, [o] {
+    if (fs::exists(o->output) && !fs::is_directory(o->output)) {
+      fail(ErrorCode::kBadValue, "tracking", o->output, "the output path exists and is not a folder");
+    }
+    const pipeline::InputMesh input = pipeline::load_input_mesh(o->mesh, geometry::parse_up_axis(o->up));
+    const body::BodyModel model(body::load_body_model(o->model));
+    const pipeline::LoadedRegistration registration = pipeline::load_registration(o->registration, model);
+    std::unique_ptr<body::PosePrior> prior;
+    if (!o->prior.empty()) prior = std::make_unique<body::PosePrior>(body::load_pose_prior(o->prior));
+    if (!o->camera.empty()) o->stage.camera = pipeline::read_view(o->camera).camera;
+    const io::Video video = io::read_video(o->video, o->max_frames);
+    spdlog::info("video: {} frames at {} fps, {}x{}", video.frames.size(), video.fps, video.frames[0].width, video.frames[0].height);
+    vision::BlazePose pose;
+    fs::create_directories(o->output);
+    o->stage.tracker.checkpoint = fs::path(o->output) / "checkpoint.pt";
+    const pipeline::TrackedVideo tracked =
+        pipeline::track_video(input, model, registration, video.frames, video.fps, pose, prior.get(), o->stage);
+    pipeline::write_tracking(o->output, input, model, tracked, o->frames);
+    std::fprintf(stderr, "%s", tracked.result.timings.report().c_str());
+    spdlog::info("wrote {} (tracking.npz, tracking.json, view.json{})", o->output, o->frames ? ", frames/*.ply" : "");
+  }});
+
+  CLI::App* bench = app.get_subcommand("bench");
+  struct BenchOptions {
+    std::string sequences, json, prior;
+    bool print_sequences = false;
+    eval::TrackingBenchmarkOptions bench;
+  };
+  auto b = std::make_shared<BenchOptions>();
+  b->bench.methods = {"atu", "per_frame", "per_frame_smoothed"};
+  CLI::App* tr = bench->add_subcommand(
+      "tracking", "The paper's tracking benchmark: reference videos of body models with varied shapes performing CMU "
+                  "clips, tracked from their rest mesh; MPJPE, PA-MPJPE, PVE, acceleration error and seconds per method");
+  tr->add_option("--sequences", b->sequences, "Sequence definition JSON (default: the built-in version 1 set)");
+  tr->add_flag("--print-sequences", b->print_sequences, "Print the built-in sequence definition and exit");
+  tr->add_option("--methods", b->bench.methods, "atu, per_frame, per_frame_smoothed, no_temporal, no_bending, no_pose_prior, "
+                 "opt_parameters")->capture_default_str();
+  tr->add_option("--max-frames", b->bench.max_frames, "Cut every sequence to this many frames (quick runs)");
+  tr->add_option("--width", b->bench.width, "Video and working width")->capture_default_str();
+  tr->add_option("--height", b->bench.height, "Video and working height")->capture_default_str();
+  tr->add_option("--shared", b->bench.shared_dir, "The shared data folder (default: $ATU_SHARED_DATA or ../shared/data)");
+  tr->add_option("--prior", b->prior, "Pose prior .npz");
+  tr->add_option("--json", b->json, "Also write the results as JSON");
+  add_tracker_options(tr, b->bench.tracker);
+  commands.push_back({tr, [b] {
+    if (b->print_sequences) {
+      std::printf("%s\n", eval::default_tracking_sequences_json().c_str());
+      return;
+    }
+    const std::string text = b->sequences.empty() ? eval::default_tracking_sequences_json()
+                                                  : read_file(b->sequences, "bench tracking");
+    const std::vector<eval::TrackingSequence> sequences =
+        eval::parse_tracking_sequences(text, b->sequences.empty() ? "built-in" : b->sequences);
+    if (b->bench.shared_dir.empty()) {
+      const char* env = std::getenv("ATU_SHARED_DATA");
+      b->bench.shared_dir = env ? env : "../shared/data";
+    }
+    std::unique_ptr<body::PosePrior> prior;
+    if (!b->prior.empty()) prior = std::make_unique<body::PosePrior>(body::load_pose_prior(b->prior));
+    b->bench.prior = prior.get();
+    vision::BlazePose pose;
+    const eval::TrackingBenchmarkResult r = eval::run_tracking_benchmark(sequences, pose, b->bench);
+    std::printf("%s", r.table().c_str());
+    if (!b->json.empty()) emit_json(r.to_json().dump(2), b->json);
+  }});
+}
+
+}  // namespace atu::cli

@@ -1,0 +1,307 @@
+#include "atu/eval/tracking_benchmark.h"
+
+#include <cmath>
+#include <map>
+#include <memory>
+#include <random>
+
+#include <fmt/format.h>
+
+#include "atu/body/body_motion.h"
+#include "atu/body/model_spec.h"
+#include "atu/body/retarget.h"
+#include "atu/core/error.h"
+#include "atu/core/log.h"
+#include "atu/core/timer.h"
+#include "atu/fit/binding.h"
+#include "atu/fit/registration.h"
+#include "atu/fit/tracking_observations.h"
+#include "atu/generate/mocap_reference.h"
+#include "atu/io/bvh.h"
+#include "atu/vision/multiview_landmarks.h"
+
+namespace atu::eval {
+namespace {
+
+constexpr const char* kStage = "bench tracking";
+
+// Version 1 of the benchmark: six 5-s sequences over the four CMU clips a fresh machine and
+// CI have (Debian's assimp-testmodels, ../shared/data/mocap), two body models, seeded shapes.
+constexpr const char* kDefaultSequences = R"({
+  "version": 1,
+  "sequences": [
+    {"name": "walk_default",     "model": "default",   "clip": "debian:01_01.bvh",      "start_s": 1.0, "shape_seed": 0},
+    {"name": "jump_default",     "model": "default",   "clip": "debian:01_03.bvh",      "start_s": 2.0, "shape_seed": 11},
+    {"name": "boxing_default",   "model": "default",   "clip": "debian:Boxing_Toes.bvh", "start_s": 1.0, "shape_seed": 12},
+    {"name": "dance_default",    "model": "default",   "clip": "shared:mocap/131_01.bvh", "start_s": 2.0, "shape_seed": 13},
+    {"name": "dance_makehuman",  "model": "makehuman", "clip": "shared:mocap/131_03.bvh", "start_s": 2.0, "shape_seed": 14},
+    {"name": "walk_makehuman",   "model": "makehuman", "clip": "debian:01_01.bvh",      "start_s": 6.0, "shape_seed": 15}
+  ]
+})";
+
+torch::Tensor normalise(const torch::Tensor& x, const geometry::Normalization& n) {  // (...,3) model -> normalised
+  const torch::Tensor R = torch::from_blob(const_cast<float*>(n.rotation.data()), {3, 3}, torch::kFloat32).clone().t();
+  // Eigen is column-major: the blob read row-major is R^T, so .t() gives R.
+  const torch::Tensor o = torch::tensor({n.offset.x(), n.offset.y(), n.offset.z()});
+  return n.scale * torch::matmul(x, R.t()) + o;
+}
+
+MatX3f matrix_of(const torch::Tensor& t) {
+  const torch::Tensor c = t.detach().contiguous().to(torch::kFloat32);
+  return Eigen::Map<const MatX3f>(c.data_ptr<float>(), c.size(0), 3);
+}
+
+torch::Tensor gaussian_smooth(const torch::Tensor& x, double sigma) {  // along dim 0, edges clamped
+  const int64_t T = x.size(0);
+  const int radius = static_cast<int>(std::ceil(3 * sigma));
+  torch::Tensor out = torch::zeros_like(x);
+  torch::Tensor total = torch::zeros({});
+  std::vector<double> w;
+  for (int k = -radius; k <= radius; ++k) w.push_back(std::exp(-0.5 * k * k / (sigma * sigma)));
+  double sum = 0;
+  for (double v : w) sum += v;
+  for (int k = -radius; k <= radius; ++k) {
+    const torch::Tensor idx = (torch::arange(T, torch::kInt64) + k).clamp(0, T - 1);
+    out = out + x.index_select(0, idx) * (w[k + radius] / sum);
+  }
+  (void)total;
+  return out;
+}
+
+std::filesystem::path clip_path(const std::string& clip, const std::filesystem::path& debian, const std::filesystem::path& shared) {
+  if (clip.rfind("debian:", 0) == 0) return debian / "BVH" / clip.substr(7);
+  if (clip.rfind("shared:", 0) == 0) return shared / clip.substr(7);
+  return clip;
+}
+
+}  // namespace
+
+std::string default_tracking_sequences_json() { return kDefaultSequences; }
+
+std::vector<TrackingSequence> parse_tracking_sequences(const std::string& text, const std::string& source) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(text);
+  } catch (const std::exception& e) {
+    fail(ErrorCode::kBadFormat, kStage, source, "not JSON: {}", e.what());
+  }
+  if (!j.contains("sequences") || !j["sequences"].is_array() || j["sequences"].empty()) {
+    fail(ErrorCode::kBadFormat, kStage, source, "expected {{\"sequences\": [{{\"name\", \"model\", \"clip\", ...}}]}}");
+  }
+  std::vector<TrackingSequence> out;
+  for (const auto& s : j["sequences"]) {
+    TrackingSequence t;
+    if (!s.contains("name") || !s.contains("clip")) fail(ErrorCode::kBadFormat, kStage, source, "a sequence lacks name or clip");
+    t.name = s["name"].get<std::string>();
+    t.clip = s["clip"].get<std::string>();
+    t.model = s.value("model", t.model);
+    t.start_s = s.value("start_s", t.start_s);
+    t.duration_s = s.value("duration_s", t.duration_s);
+    t.fps = s.value("fps", t.fps);
+    t.shape_seed = s.value("shape_seed", t.shape_seed);
+    if (!(t.duration_s > 0) || !(t.fps > 0)) fail(ErrorCode::kBadValue, kStage, source, "{}: duration and fps must be > 0", t.name);
+    out.push_back(t);
+  }
+  return out;
+}
+
+fit::TrackerOptions method_options(const std::string& method, const fit::TrackerOptions& atu) {
+  fit::TrackerOptions o = atu;
+  if (method == "atu") return o;
+  if (method == "per_frame" || method == "per_frame_smoothed") {
+    o.trajectory.kind = fit::TrajectoryKind::kPerFrame;
+    o.temporal_weight = 0;
+  } else if (method == "opt_parameters") {
+    o.trajectory.kind = fit::TrajectoryKind::kPerFrame;
+  } else if (method == "no_temporal") {
+    o.temporal_weight = 0;
+  } else if (method == "no_bending") {
+    o.bending_weight = 0;
+  } else if (method == "no_pose_prior") {
+    o.pose_weight = 0;
+  } else {
+    fail(ErrorCode::kBadValue, kStage, "", "unknown method '{}' (atu, per_frame, per_frame_smoothed, no_temporal, "
+         "no_bending, no_pose_prior, opt_parameters)", method);
+  }
+  return o;
+}
+
+MotionErrors TrackingBenchmarkResult::mean(size_t m) const {
+  MotionErrors e;
+  const auto& r = results[m];
+  for (const auto& s : r) {
+    e.mpjpe += s.errors.mpjpe / r.size();
+    e.pa_mpjpe += s.errors.pa_mpjpe / r.size();
+    e.pve += s.errors.pve / r.size();
+    e.accel += s.errors.accel / r.size();
+    e.accel_mm_per_frame2 += s.errors.accel_mm_per_frame2 / r.size();
+  }
+  return e;
+}
+
+double TrackingBenchmarkResult::mean_seconds(size_t m) const {
+  double s = 0;
+  for (const auto& r : results[m]) s += r.seconds / results[m].size();
+  return s;
+}
+
+std::string TrackingBenchmarkResult::table() const {
+  std::string s = fmt::format("{:<20} {:>9} {:>9} {:>9} {:>11} {:>9}\n", "method", "MPJPE m", "PA-MPJPE", "PVE m",
+                              "Accel m/s2", "seconds");
+  for (size_t m = 0; m < methods.size(); ++m) {
+    const MotionErrors e = mean(m);
+    s += fmt::format("{:<20} {:>9.4f} {:>9.4f} {:>9.4f} {:>11.3f} {:>9.1f}\n", methods[m], e.mpjpe, e.pa_mpjpe, e.pve,
+                     e.accel, mean_seconds(m));
+  }
+  if (!results.empty() && !results[0].empty()) {
+    MotionErrors init;
+    for (const auto& r : results[0]) {
+      init.mpjpe += r.initial.mpjpe / results[0].size();
+      init.pve += r.initial.pve / results[0].size();
+    }
+    s += fmt::format("(registration pose held for every frame: MPJPE {:.4f} m, PVE {:.4f} m; {} sequences)\n", init.mpjpe,
+                     init.pve, sequences.size());
+  }
+  return s;
+}
+
+nlohmann::json TrackingBenchmarkResult::to_json() const {
+  nlohmann::json methods_json = nlohmann::json::object();
+  const auto errors_json = [](const MotionErrors& e) {
+    return nlohmann::json{{"mpjpe", e.mpjpe}, {"pa_mpjpe", e.pa_mpjpe}, {"pve", e.pve}, {"accel", e.accel},
+                          {"accel_mm_per_frame2", e.accel_mm_per_frame2}};
+  };
+  for (size_t m = 0; m < methods.size(); ++m) {
+    nlohmann::json j = errors_json(mean(m));
+    j["seconds"] = mean_seconds(m);
+    nlohmann::json per = nlohmann::json::array();
+    for (size_t s = 0; s < results[m].size(); ++s) {
+      nlohmann::json r = errors_json(results[m][s].errors);
+      r["sequence"] = sequences[s].name;
+      r["seconds"] = results[m][s].seconds;
+      r["initial"] = errors_json(results[m][s].initial);
+      r["timings"] = results[m][s].timings;
+      per.push_back(r);
+    }
+    j["per_sequence"] = per;
+    methods_json[methods[m]] = j;
+  }
+  nlohmann::json seq = nlohmann::json::array();
+  for (size_t s = 0; s < sequences.size(); ++s) {
+    const TrackingSequence& t = sequences[s];
+    seq.push_back({{"name", t.name}, {"model", t.model}, {"clip", t.clip}, {"start_s", t.start_s}, {"duration_s", t.duration_s},
+                   {"fps", t.fps}, {"shape_seed", t.shape_seed},
+                   {"registration_seconds", s < registration_seconds.size() ? registration_seconds[s] : 0.0},
+                   {"observation_seconds", s < observation_seconds.size() ? observation_seconds[s] : 0.0},
+                   {"frames_without_person", s < frames_without_person.size() ? frames_without_person[s] : 0}});
+  }
+  return {{"methods", methods_json},
+          {"units", {{"mpjpe", "m, pelvis aligned, no Procrustes"},
+                     {"pa_mpjpe", "m, per-frame similarity (Procrustes) alignment"},
+                     {"pve", "m, pelvis aligned, body-model vertices"},
+                     {"accel", "m/s^2 at the sequence fps (second differences of the 24 SMPL joints)"},
+                     {"accel_mm_per_frame2", "mm/frame^2 (WHAM's unit)"},
+                     {"seconds", "tracking only, per sequence"}}},
+          {"sequences", seq}};
+}
+
+TrackingBenchmarkResult run_tracking_benchmark(const std::vector<TrackingSequence>& sequences, vision::BlazePose& pose,
+                                               const TrackingBenchmarkOptions& options) {
+  TrackingBenchmarkResult result;
+  result.sequences = sequences;
+  result.methods = options.methods;
+  result.results.assign(options.methods.size(), {});
+  std::map<std::string, std::unique_ptr<body::BodyModel>> models;
+  for (const TrackingSequence& seq : sequences) {
+    const std::string spec = seq.model == "makehuman" ? "makehuman:" + (options.shared_dir / "makehuman").string() : seq.model;
+    auto& slot = models[spec];
+    if (!slot) slot = std::make_unique<body::BodyModel>(body::load_body_model(spec));
+    const body::BodyModel& model = *slot;
+    const std::filesystem::path clip = clip_path(seq.clip, options.debian_models_dir, options.shared_dir);
+    body::RetargetOptions retarget;
+    retarget.fps = seq.fps;
+    retarget.start_s = seq.start_s;
+    retarget.duration_s = seq.duration_s;
+    body::BodyMotion motion = body::retarget_bvh(io::read_bvh(clip), model.data(), retarget);
+    if (options.max_frames > 0 && motion.num_frames() > options.max_frames) motion = motion.slice(0, options.max_frames);
+    torch::Tensor betas = torch::zeros({model.num_shapes()});
+    if (seq.shape_seed != 0) {
+      std::mt19937 rng(static_cast<uint32_t>(seq.shape_seed));
+      std::normal_distribution<float> normal(0.0f, 1.0f);
+      for (int s = 0; s < model.num_shapes(); ++s) betas[s] = std::clamp(normal(rng), -2.0f, 2.0f);
+    }
+    motion.betas = betas;
+    generate::MocapReferenceOptions ref_options;
+    ref_options.camera.width = options.width;
+    ref_options.camera.height = options.height;
+    const generate::MocapReference ref = generate::plan_mocap_reference(model, motion, ref_options);
+    const int T = ref.motion.num_frames();
+    spdlog::info("bench tracking: {} ({}, {}, {} frames)", seq.name, model.data().name, clip.filename().string(), T);
+    std::vector<Image> frames;
+    for (int k = 0; k < T; ++k) frames.push_back(generate::render_reference_frame(model, ref, k));
+    torch::Tensor gt_vertices, gt_joints;
+    {
+      torch::NoGradGuard no_grad;
+      const body::BodyOutput gt = body::pose_motion(model, ref.motion);
+      gt_vertices = normalise(gt.vertices, ref.normalization);
+      gt_joints = normalise(model.smpl_joints(gt), ref.normalization);
+    }
+    // The input: the rest mesh, normalised as any input is (frame 0 shows exactly it).
+    const MatX3f input = matrix_of(gt_vertices[0]);
+    const MatX3i& faces = model.data().faces;
+    Stopwatch watch;
+    const vision::MultiViewLandmarks landmarks = vision::triangulate_mesh_landmarks(input, faces, pose);
+    const fit::Registration registration = fit::register_body(model, input, landmarks, options.prior);
+    const fit::Binding binding = fit::bind_mesh(input, faces, registration.body_vertices, faces);
+    result.registration_seconds.push_back(watch.seconds());
+    watch.reset();
+    fit::ObservationReport report;
+    const fit::TrackingObservations obs = fit::make_tracking_observations(frames, seq.fps, ref.camera, pose, {}, &report);
+    result.observation_seconds.push_back(watch.seconds());
+    result.frames_without_person.push_back(report.frames_without_person);
+    const double to_metres = 1.0 / ref.normalization.scale;
+    const auto errors = [&](const torch::Tensor& joints, const torch::Tensor& vertices) {
+      MotionErrors e = motion_errors(joints * to_metres, gt_joints * to_metres, vertices * to_metres, gt_vertices * to_metres,
+                                     seq.fps);
+      return e;
+    };
+    const torch::Tensor init_joints = torch::from_blob(const_cast<float*>(registration.body_joints.data()), {1, 24, 3}).expand({T, 24, 3});
+    const torch::Tensor init_vertices =
+        torch::from_blob(const_cast<float*>(registration.body_vertices.data()), {1, model.num_vertices(), 3}).expand({T, -1, 3});
+    const MotionErrors initial = errors(init_joints, init_vertices);
+    std::map<std::string, fit::TrackingResult> done;
+    std::map<std::string, double> seconds;
+    const auto run = [&](const std::string& method) -> const fit::TrackingResult& {
+      auto it = done.find(method);
+      if (it != done.end()) return it->second;
+      spdlog::info("bench tracking: {} / {}", seq.name, method);
+      Stopwatch w;
+      fit::TrackingResult r = fit::track(model, registration, binding, input, faces, obs, options.prior,
+                                         method_options(method, options.tracker));
+      seconds[method] = w.seconds();
+      return done.emplace(method, std::move(r)).first->second;
+    };
+    for (size_t m = 0; m < options.methods.size(); ++m) {
+      const std::string& method = options.methods[m];
+      MethodSequenceResult msr;
+      msr.initial = initial;
+      if (method == "per_frame_smoothed") {
+        const fit::TrackingResult& r = run("per_frame");
+        msr.errors = errors(gaussian_smooth(r.body_joints, 2.0), gaussian_smooth(r.body_vertices, 2.0));
+        msr.seconds = seconds["per_frame"];
+        msr.timings = r.timings.report();
+      } else {
+        const fit::TrackingResult& r = run(method);
+        msr.errors = errors(r.body_joints, r.body_vertices);
+        msr.seconds = seconds[method];
+        msr.timings = r.timings.report();
+      }
+      spdlog::info("bench tracking: {} / {}: MPJPE {:.4f} m, PVE {:.4f} m, accel {:.3f} m/s^2 (initial MPJPE {:.4f}), {:.1f} s",
+                   seq.name, method, msr.errors.mpjpe, msr.errors.pve, msr.errors.accel, initial.mpjpe, msr.seconds);
+      result.results[m].push_back(msr);
+    }
+  }
+  return result;
+}
+
+}  // namespace atu::eval

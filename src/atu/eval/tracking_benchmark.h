@@ -1,0 +1,75 @@
+// The tracking benchmark (the paper's Table "metrics_pose" and its ablations, on atu's own
+// data): reference-generator videos (untextured renders on white) of open body models with
+// varied shapes performing CMU clips, 5 s at 30 fps; each video is tracked from the rest
+// mesh (registered from its own renders, as any input is) and compared with gt.
+//
+// Methods: "atu" (trajectory MLPs, every term), "per_frame" (SMPLify-style: the same data
+// terms on per-frame parameters, no temporal term), "per_frame_smoothed" (its output joints
+// and vertices through a Gaussian filter, sigma 2 frames), and the ablations
+// "no_temporal", "no_bending", "no_pose_prior", "opt_parameters" (per-frame parameters with
+// the temporal term).
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "atu/body/pose_prior.h"
+#include "atu/eval/tracking_metrics.h"
+#include "atu/fit/tracker.h"
+#include "atu/vision/blazepose.h"
+
+namespace atu::eval {
+
+struct TrackingSequence {
+  std::string name;
+  std::string model = "default";  // body model spec; "makehuman" reads <shared>/makehuman
+  std::string clip;               // "debian:01_01.bvh" (assimp-testmodels) or "shared:mocap/131_01.bvh"
+  double start_s = 0;
+  double duration_s = 5;
+  double fps = 30;
+  uint64_t shape_seed = 0;        // betas ~ N(0,1) clamped to +-2 sigma, from this seed (0: mean shape)
+};
+
+// The versioned definition (in tracking_benchmark.cpp), as JSON.
+std::string default_tracking_sequences_json();
+std::vector<TrackingSequence> parse_tracking_sequences(const std::string& json_text, const std::string& source);
+
+struct TrackingBenchmarkOptions {
+  std::vector<std::string> methods = {"atu", "per_frame", "per_frame_smoothed"};
+  int width = 384, height = 640;  // video and working size
+  int max_frames = -1;            // testing: cut every sequence
+  fit::TrackerOptions tracker;    // for "atu"; the others change it as their names say
+  const body::PosePrior* prior = nullptr;
+  std::filesystem::path shared_dir;  // ../shared/data (for "shared:" clips and makehuman)
+  std::filesystem::path debian_models_dir = "/usr/share/assimp/models";  // assimp-testmodels ("debian:" clips)
+};
+
+struct MethodSequenceResult {
+  MotionErrors errors;
+  MotionErrors initial;  // every frame at the registration (before tracking)
+  double seconds = 0;    // tracking only
+  std::string timings;   // where the time went
+};
+
+struct TrackingBenchmarkResult {
+  std::vector<TrackingSequence> sequences;
+  std::vector<std::string> methods;
+  std::vector<std::vector<MethodSequenceResult>> results;  // [method][sequence]
+  std::vector<double> registration_seconds, observation_seconds;
+  std::vector<int> frames_without_person;
+  MotionErrors mean(size_t method) const;
+  double mean_seconds(size_t method) const;
+  std::string table() const;      // method x MPJPE / PA-MPJPE / PVE / Accel / seconds
+  nlohmann::json to_json() const;  // {"methods": {...}, "units": {...}, "sequences": [...]}
+};
+
+TrackingBenchmarkResult run_tracking_benchmark(const std::vector<TrackingSequence>& sequences, vision::BlazePose& pose,
+                                               const TrackingBenchmarkOptions& options);
+
+// Options of a named method derived from the full method's.
+fit::TrackerOptions method_options(const std::string& method, const fit::TrackerOptions& atu);
+
+}  // namespace atu::eval

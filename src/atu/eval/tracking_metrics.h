@@ -1,0 +1,27 @@
+// Motion metrics as WHAM computes them (and the paper reports): per-joint and per-vertex
+// position errors after subtracting each frame's pelvis (root-relative), optionally after a
+// per-frame similarity (Procrustes) alignment, and the acceleration error from second
+// differences. Inputs in metres; outputs in metres (and m/s^2 for acceleration at `fps`).
+#pragma once
+
+#include <torch/torch.h>
+
+namespace atu::eval {
+
+struct MotionErrors {
+  double mpjpe = 0;     // mean joint error, pelvis aligned
+  double pa_mpjpe = 0;  // after a per-frame similarity alignment of the joints
+  double pve = 0;       // mean vertex error, pelvis aligned (0 without vertices)
+  double accel = 0;     // mean |a_pred - a_gt| of root-relative joints over frames 1..T-2, m/s^2
+  double accel_mm_per_frame2 = 0;  // the same in WHAM's unit, mm / frame^2
+};
+
+// joints (T,K,3), ground truth the same; vertices (T,V,3) or undefined; pelvis: the joint
+// index subtracted (SMPL joint 0).
+MotionErrors motion_errors(const torch::Tensor& joints, const torch::Tensor& gt_joints, const torch::Tensor& vertices,
+                           const torch::Tensor& gt_vertices, double fps, int64_t pelvis = 0);
+
+// Each frame's best similarity (Umeyama, with scale) of x onto y, applied to x: (T,K,3).
+torch::Tensor procrustes_align(const torch::Tensor& x, const torch::Tensor& y);
+
+}  // namespace atu::eval

@@ -1,0 +1,378 @@
+#include "atu/fit/tracker.h"
+
+#include <cmath>
+#include <random>
+
+#include "atu/body/pose_limits.h"
+#include "atu/body/rotation.h"
+#include "atu/core/error.h"
+#include "atu/core/log.h"
+#include "atu/core/progress.h"
+#include "atu/fit/tracking_losses.h"
+#include "atu/render/project.h"
+#include "atu/render/shade.h"
+
+namespace atu::fit {
+namespace {
+
+constexpr const char* kStage = "tracking";
+const char* const kTerms[] = {"joints", "silhouette", "features", "temporal", "bending", "pose_prior", "arap", "offsets", "limits"};
+constexpr int kTermCount = 9;
+
+torch::Tensor tensor_of(const MatX3f& m) {
+  return torch::from_blob(const_cast<float*>(m.data()), {m.rows(), 3}, torch::kFloat32).clone();
+}
+
+torch::Tensor faces_of(const MatX3i& f) {
+  return torch::from_blob(const_cast<int*>(f.data()), {f.rows(), 3}, torch::kInt32).to(torch::kInt64);
+}
+
+// Frames of the batch drawn at an iteration: a window of consecutive frames whose start
+// depends only on (seed, iteration), so a resumed run draws what an uninterrupted one does.
+torch::Tensor batch_frames(int frames, int batch, uint64_t seed, int iteration) {
+  const int b = std::min(batch, frames);
+  std::mt19937_64 rng(seed * 1000003ULL + static_cast<uint64_t>(iteration));
+  const int start = std::uniform_int_distribution<int>(0, frames - b)(rng);
+  return torch::arange(start, start + b, torch::kInt64);
+}
+
+class Deformer {
+ public:
+  Deformer(const body::BodyModel& model, const Registration& r, const Binding& binding, Trajectory trajectory,
+           torch::Tensor offsets, bool pin_first_frame)
+      : model_(model), binding_(binding), trajectory_(std::move(trajectory)), offsets_(std::move(offsets)),
+        pin_first_frame_(pin_first_frame) {
+    betas_ = r.betas.view({1, -1}).to(torch::kFloat32);
+    pose0_ = r.pose.to(torch::kFloat32).unsqueeze(0);
+    rotation0_ = r.global_rotation.to(torch::kFloat32).unsqueeze(0);
+    translation0_ = r.translation.to(torch::kFloat32).view({1, 3});
+    scale_ = static_cast<float>(r.scale);
+  }
+  struct State {
+    torch::Tensor pose, rotation, translation;  // (B,J,3), (B,3,3), (B,3)
+    body::BodyOutput body;
+    torch::Tensor mesh;  // (B,V,3)
+  };
+  State operator()(const torch::Tensor& frames, bool with_mesh = true) {
+    const int64_t B = frames.size(0);
+    const TrajectoryOutput d = trajectory_->forward(frames);
+    State s;
+    s.pose = pose0_ + d.pose_delta;
+    s.rotation = torch::matmul(body::axis_angle_to_matrix(d.rotation_delta), rotation0_);
+    s.translation = translation0_ + d.translation_delta;
+    s.body = model_.forward(betas_.expand({B, -1}), s.pose, s.rotation, s.translation, torch::full({B}, scale_));
+    if (with_mesh) {
+      s.mesh = apply_binding(binding_, s.body.vertices, model_.data().faces);
+      if (offsets_.defined()) {
+        torch::Tensor delta = offsets_.index_select(0, frames);
+        if (pin_first_frame_) delta = delta * (frames != 0).to(delta.scalar_type()).view({B, 1, 1});
+        s.mesh = s.mesh + delta;
+      }
+    }
+    return s;
+  }
+  const torch::Tensor& pose0() const { return pose0_; }
+
+ private:
+  const body::BodyModel& model_;
+  const Binding& binding_;
+  Trajectory trajectory_;
+  torch::Tensor offsets_;
+  bool pin_first_frame_ = true;
+  torch::Tensor betas_, pose0_, rotation0_, translation0_;
+  float scale_ = 1;
+};
+
+void check_inputs(const body::BodyModel& model, const Binding& binding, const MatX3f& mesh_vertices,
+                  const TrackingObservations& obs) {
+  if (static_cast<Eigen::Index>(binding.face.size()) != mesh_vertices.rows()) {
+    fail(ErrorCode::kBadValue, kStage, "", "the binding has {} vertices, the mesh {}", binding.face.size(),
+         mesh_vertices.rows());
+  }
+  if (!obs.landmarks.defined() || obs.landmarks.dim() != 3 || obs.landmarks.size(1) != 33 || obs.landmarks.size(2) != 3) {
+    fail(ErrorCode::kBadValue, kStage, "", "landmarks must be (T,33,3)");
+  }
+  if (!obs.silhouettes.defined() || obs.silhouettes.dim() != 3 || obs.silhouettes.size(0) != obs.landmarks.size(0)) {
+    fail(ErrorCode::kBadValue, kStage, "", "silhouettes must be (T,h,w) with T = {}", obs.landmarks.size(0));
+  }
+  if (obs.frames() < 1) fail(ErrorCode::kBadValue, kStage, "", "no frames to track");
+  const double aspect = static_cast<double>(obs.camera.width) / obs.camera.height;
+  const double sil_aspect = static_cast<double>(obs.silhouettes.size(2)) / obs.silhouettes.size(1);
+  if (std::abs(aspect / sil_aspect - 1) > 0.02) {
+    fail(ErrorCode::kBadValue, kStage, "", "silhouettes are {}x{} but the camera is {}x{}: aspect ratios differ",
+         obs.silhouettes.size(2), obs.silhouettes.size(1), obs.camera.width, obs.camera.height);
+  }
+  if (!torch::isfinite(obs.landmarks).all().item<bool>() || !torch::isfinite(obs.silhouettes).all().item<bool>()) {
+    fail(ErrorCode::kBadValue, kStage, "", "observations hold NaN or Inf");
+  }
+  (void)model;
+}
+
+}  // namespace
+
+TrackingResult track(const body::BodyModel& model, const Registration& registration, const Binding& binding,
+                     const MatX3f& mesh_vertices, const MatX3i& mesh_faces, const TrackingObservations& obs,
+                     const body::PosePrior* prior, const TrackerOptions& o, const FeatureTerm& features) {
+  check_inputs(model, binding, mesh_vertices, obs);
+  torch::manual_seed(o.seed);
+  const int T = obs.frames(), J = model.num_joints();
+  TrackingResult result;
+  result.frames = T;
+  Trajectory trajectory(T, J, o.trajectory);
+  torch::Tensor offsets;
+  if (o.offsets) offsets = torch::zeros({T, mesh_vertices.rows(), 3}).requires_grad_(true);
+  Deformer deform(model, registration, binding, trajectory, offsets, o.trajectory.pin_first_frame);
+
+  const double trajectory_lr = o.trajectory.kind == TrajectoryKind::kMlp ? o.learning_rate : o.per_frame_learning_rate;
+  std::vector<torch::optim::OptimizerParamGroup> groups;
+  groups.emplace_back(trajectory->parameters(), std::make_unique<torch::optim::AdamOptions>(trajectory_lr));
+  if (offsets.defined()) {
+    groups.emplace_back(std::vector<torch::Tensor>{offsets}, std::make_unique<torch::optim::AdamOptions>(o.per_frame_learning_rate));
+  }
+  torch::optim::Adam adam(std::move(groups), torch::optim::AdamOptions(trajectory_lr));
+
+  const torch::Tensor faces = faces_of(mesh_faces);
+  const int sil_h = static_cast<int>(obs.silhouettes.size(1)), sil_w = static_cast<int>(obs.silhouettes.size(2));
+  const render::Camera sil_camera = obs.camera.resized(sil_w, sil_h);
+  const body::PoseLimits limits = body::make_pose_limits(model.data());
+  torch::Tensor prior_joints;
+  if (prior) prior_joints = torch::tensor(prior->model_joints(model.data()), torch::kInt64);
+  std::unique_ptr<ArapEnergy> arap;
+  if (offsets.defined() && o.arap_weight > 0) arap = std::make_unique<ArapEnergy>(mesh_vertices, mesh_faces);
+  const torch::Tensor landmark_valid = model.blazepose_valid().to(torch::kFloat32).view({1, 33});
+
+  // Landmark calibration on frame 0, the conditioning render of the registered mesh: BlazePose
+  // puts some points (the hips most, ~2% of the image height) elsewhere than the model's
+  // landmark map does, and left alone that bias pulls every frame's body off in depth. The
+  // frame-0 difference of each confident landmark is removed from every frame.
+  torch::Tensor observed_landmarks = obs.landmarks.clone();
+  if (o.calibrate_landmarks) {
+    torch::NoGradGuard no_grad;
+    const Deformer::State s0 = deform(torch::zeros({1}, torch::kInt64), false);
+    const torch::Tensor px = render::project_vertices(model.blazepose_landmarks(s0.body), {obs.camera}).pixels[0];  // (33,2)
+    const torch::Tensor seen = (obs.landmarks[0].select(1, 2) > 0).to(torch::kFloat32) * landmark_valid[0];     // (33)
+    const torch::Tensor bias = (obs.landmarks[0].slice(1, 0, 2) - px) * seen.unsqueeze(1);
+    observed_landmarks.slice(2, 0, 2).sub_(bias.unsqueeze(0));
+    result.landmark_bias_px = bias.norm(2, 1).max().item<double>();
+    spdlog::info("tracking: landmark bias at frame 0 removed (largest {:.1f} px, mean {:.1f} px over {} landmarks)",
+                 result.landmark_bias_px, (bias.norm(2, 1).sum() / seen.sum().clamp_min(1)).item<double>(),
+                 static_cast<int>(seen.sum().item<float>()));
+  }
+
+  // Resume.
+  int start = 0;
+  double previous_window = -1, window_sum = 0;
+  if (o.resume && !o.checkpoint.empty() && std::filesystem::exists(o.checkpoint)) {
+    torch::serialize::InputArchive archive;
+    archive.load_from(o.checkpoint.string());
+    trajectory->load(archive);
+    torch::Tensor meta, log;
+    archive.read("meta", meta);
+    archive.read("log", log);
+    if (meta.size(0) != 4 || meta[1].item<int64_t>() != T) {
+      fail(ErrorCode::kBadValue, kStage, o.checkpoint.string(), "the checkpoint is for {} frames, the video has {}",
+           meta.size(0) > 1 ? meta[1].item<int64_t>() : -1, T);
+    }
+    if (offsets.defined()) {
+      torch::Tensor saved;
+      archive.read("offsets", saved);
+      torch::NoGradGuard no_grad;
+      offsets.copy_(saved);
+    }
+    adam.load(archive);
+    start = static_cast<int>(meta[0].item<double>());
+    previous_window = meta[2].item<double>();
+    window_sum = meta[3].item<double>();
+    for (int64_t r = 0; r < log.size(0); ++r) {
+      TrackingLogEntry e;
+      e.iteration = static_cast<int>(log[r][0].item<double>());
+      for (int k = 0; k < kTermCount; ++k) e.terms.emplace_back(kTerms[k], log[r][1 + k].item<double>());
+      e.total = log[r][1 + kTermCount].item<double>();
+      result.log.push_back(e);
+    }
+    result.resumed_at = start;
+    spdlog::info("tracking: resumed from {} at iteration {}", o.checkpoint.string(), start);
+  }
+  const auto save_checkpoint = [&](int iteration) {
+    if (o.checkpoint.empty()) return;
+    torch::serialize::OutputArchive archive;
+    trajectory->save(archive);
+    if (offsets.defined()) archive.write("offsets", offsets.detach());
+    adam.save(archive);
+    archive.write("meta", torch::tensor({static_cast<double>(iteration), static_cast<double>(T), previous_window, window_sum},
+                                        torch::kFloat64));
+    torch::Tensor log = torch::zeros({static_cast<int64_t>(result.log.size()), kTermCount + 2}, torch::kFloat64);
+    for (size_t r = 0; r < result.log.size(); ++r) {
+      log[r][0] = result.log[r].iteration;
+      for (int k = 0; k < kTermCount; ++k) log[r][1 + k] = result.log[r].terms[k].second;
+      log[r][1 + kTermCount] = result.log[r].total;
+    }
+    archive.write("log", log);
+    const std::filesystem::path tmp = o.checkpoint.string() + ".tmp";
+    std::filesystem::create_directories(o.checkpoint.parent_path().empty() ? "." : o.checkpoint.parent_path());
+    archive.save_to(tmp.string());
+    std::filesystem::rename(tmp, o.checkpoint);
+  };
+
+  Progress progress("tracking", o.iterations);
+  progress.set(start);
+  int it = start;
+  for (; it < o.iterations; ++it) {
+    if (o.stop_after >= 0 && it - start >= o.stop_after) {
+      result.interrupted = true;
+      break;
+    }
+    const torch::Tensor frames = batch_frames(T, o.batch, o.seed, it);
+    const int64_t B = frames.size(0);
+    std::array<torch::Tensor, kTermCount> terms;
+    Deformer::State s;
+    {
+      ScopedTimer timer(result.timings, "deform (body + binding)");
+      s = deform(frames);
+    }
+    {
+      ScopedTimer timer(result.timings, "term joints");
+      const torch::Tensor observed = observed_landmarks.index_select(0, frames);
+      const torch::Tensor lm = model.blazepose_landmarks(s.body);
+      const torch::Tensor px = render::project_vertices(lm, {obs.camera}).pixels;
+      terms[0] = o.joint_weight * geman_mcclure_landmarks(px, observed.slice(2, 0, 2), observed.select(2, 2) * landmark_valid,
+                                                          obs.camera.height, o.gm_sigma);
+    }
+    {
+      ScopedTimer timer(result.timings, "term silhouette");
+      torch::Tensor alpha = render::soft_silhouette(s.mesh, faces, {sil_camera}, sil_h, sil_w, o.silhouette);
+      if (o.debias_silhouette) {
+        // A dense mesh's soft silhouette spills past the outline (many sub-pixel faces add up
+        // outside it), and BCE against a hard mask then shrinks the body (measured: a still
+        // video drifted 0.4 body heights away from the camera in 20 steps). The value is made
+        // the hard render of the same mesh; the gradient stays the soft one's.
+        torch::Tensor hard = torch::zeros_like(alpha);
+        {
+          torch::NoGradGuard no_grad;
+          for (int64_t b = 0; b < B; ++b) {
+            const torch::Tensor v = s.mesh[b].detach().contiguous();
+            const Image mask = render::render_mask(Eigen::Map<const MatX3f>(v.data_ptr<float>(), v.size(0), 3), mesh_faces, sil_camera);
+            auto h = hard.accessor<float, 3>();
+            for (int y = 0; y < sil_h; ++y) {
+              for (int x = 0; x < sil_w; ++x) h[b][y][x] = mask.at(x, y)[0] > 0 ? 1.0f : 0.0f;
+            }
+          }
+        }
+        alpha = alpha - (alpha.detach() - hard);
+      }
+      terms[1] = o.silhouette_weight * silhouette_bce(alpha, obs.silhouettes.index_select(0, frames));
+    }
+    if (features && o.feature_weight > 0) {
+      ScopedTimer timer(result.timings, "term features");
+      terms[2] = o.feature_weight * features(frames, s.mesh);
+    }
+    if (o.temporal_weight > 0) {
+      ScopedTimer timer(result.timings, "term temporal");
+      terms[3] = o.temporal_weight * (temporal_difference(s.translation) + temporal_difference(s.rotation) +
+                                      temporal_difference(s.pose) + temporal_difference(model.smpl_joints(s.body)));
+    }
+    if (o.bending_weight > 0) {
+      ScopedTimer timer(result.timings, "term bending");
+      terms[4] = o.bending_weight * body::extreme_bending_loss(limits, s.pose).mean();
+    }
+    if (o.pose_weight > 0) {
+      ScopedTimer timer(result.timings, "term pose prior");
+      terms[5] = o.pose_weight * (prior ? prior->encode(s.pose.index_select(1, prior_joints)).first.pow(2).sum(-1).mean()
+                                        : (s.pose - deform.pose0()).pow(2).sum({1, 2}).mean());
+    }
+    if (o.limit_weight > 0) {
+      ScopedTimer timer(result.timings, "term limits");
+      terms[8] = o.limit_weight * body::joint_limit_loss(limits, s.pose).mean();
+    }
+    if (arap) {
+      ScopedTimer timer(result.timings, "term arap");
+      terms[6] = o.arap_weight * (*arap)(s.mesh);
+    }
+    if (offsets.defined() && o.offset_weight > 0) {
+      terms[7] = o.offset_weight * offsets.index_select(0, frames).pow(2).sum(-1).mean();
+    }
+    torch::Tensor loss = torch::zeros({});
+    for (const auto& t : terms) {
+      if (t.defined()) loss = loss + t;
+    }
+    {
+      ScopedTimer timer(result.timings, "backward + step");
+      adam.zero_grad();
+      loss.backward();
+      adam.step();
+    }
+    const double value = loss.item<double>();
+    if (!std::isfinite(value)) fail(ErrorCode::kInternal, kStage, "", "the loss became {} at iteration {}", value, it);
+    const int done = it + 1;
+    if (done % o.log_every == 0 || done == o.iterations) {
+      TrackingLogEntry e;
+      e.iteration = done;
+      e.total = value;
+      for (int k = 0; k < kTermCount; ++k) e.terms.emplace_back(kTerms[k], terms[k].defined() ? terms[k].item<double>() : 0.0);
+      std::string line;
+      for (const auto& [name, v] : e.terms) {
+        if (v != 0) line += fmt::format(" {} {:.3e}", name, v);
+      }
+      spdlog::debug("tracking {}: loss {:.4e};{}", done, value, line);
+      result.log.push_back(e);
+      progress.set_status(fmt::format("loss {:.4f}", value));
+      (void)B;
+    }
+    progress.set(done);
+    window_sum += value;
+    if (o.converge_window > 0 && done % o.converge_window == 0) {
+      const double mean = window_sum / o.converge_window;
+      window_sum = 0;
+      const bool converged = previous_window > 0 && (previous_window - mean) < 1e-3 * previous_window;
+      previous_window = mean;
+      if (converged) {
+        result.converged = true;
+        it = done;
+        if (done % o.checkpoint_every == 0) save_checkpoint(done);
+        break;
+      }
+    }
+    if (o.checkpoint_every > 0 && done % o.checkpoint_every == 0) save_checkpoint(done);
+  }
+  result.iterations = it;
+  if (!result.interrupted) {
+    progress.finish();
+    save_checkpoint(it);
+  }
+  if (!result.log.empty()) {
+    std::string line;
+    for (const auto& [name, value] : result.log.back().terms) {
+      if (value != 0) line += fmt::format(" {} {:.3e}", name, value);
+    }
+    spdlog::info("tracking: {} iterations{};{}", it, result.converged ? " (converged)" : "", line);
+  }
+
+  // Every frame, in batch-sized chunks.
+  torch::NoGradGuard no_grad;
+  ScopedTimer timer(result.timings, "final evaluation");
+  std::vector<torch::Tensor> pose, rotation, translation, body_v, joints, mesh;
+  for (int f = 0; f < T; f += o.batch) {
+    const torch::Tensor frames = torch::arange(f, std::min(T, f + o.batch), torch::kInt64);
+    const Deformer::State s = deform(frames);
+    pose.push_back(s.pose);
+    rotation.push_back(s.rotation);
+    translation.push_back(s.translation);
+    body_v.push_back(s.body.vertices);
+    joints.push_back(model.smpl_joints(s.body));
+    mesh.push_back(s.mesh);
+  }
+  result.betas = registration.betas.clone();
+  result.scale = registration.scale;
+  result.pose = torch::cat(pose);
+  result.global_rotation = torch::cat(rotation);
+  result.translation = torch::cat(translation);
+  result.body_vertices = torch::cat(body_v);
+  result.body_joints = torch::cat(joints);
+  result.mesh_vertices = torch::cat(mesh);
+  if (!torch::isfinite(result.mesh_vertices).all().item<bool>()) {
+    fail(ErrorCode::kInternal, kStage, "", "the tracked meshes hold NaN or Inf");
+  }
+  return result;
+}
+
+}  // namespace atu::fit

@@ -1,0 +1,110 @@
+// Video tracking and motion transfer (the paper's "Video Tracking and Motion Transfer"):
+// the deformer
+//   D(S, Theta_t) = Gamma(R_t Body(beta, theta_t) + T_t) + Delta_t
+// with scale s and shape beta fixed from the registration, Gamma the binding, theta_t, R_t,
+// T_t from a Trajectory (MLPs of the frame index, or per-frame parameters), Delta_t per-vertex
+// offsets; fitted to a video's smoothed landmarks and silhouettes by Adam over batches of
+// consecutive frames:
+//   L = w_j L_j (Geman-McClure reprojection) + w_sil L_sil (BCE of soft silhouettes)
+//     + w_phi L_phi (dense features, pluggable, off by default)
+//     + w_temp L_temp (first differences of T, R, theta and 3D joints within a batch)
+//     + w_bend L_ex.ben. + w_theta L_theta (prior latent norm, or |theta - theta_0|^2)
+//     + w_limit L_limits (joint-angle limits, as in registration)
+//     + w_arap ARAP(D(S)) + w_offset |Delta|^2
+// Every term is logged and timed; a checkpoint (parameters, Adam's state, the log) is written
+// every N iterations and a run resumes from it; batches are drawn from the iteration number,
+// so a resumed run repeats an uninterrupted one.
+#pragma once
+
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <torch/torch.h>
+
+#include "atu/body/body_model.h"
+#include "atu/body/pose_prior.h"
+#include "atu/core/timer.h"
+#include "atu/fit/binding.h"
+#include "atu/fit/registration.h"
+#include "atu/fit/trajectory.h"
+#include "atu/render/camera.h"
+#include "atu/render/soft_silhouette.h"
+
+namespace atu::fit {
+
+// What the tracker fits to, at the working size.
+struct TrackingObservations {
+  render::Camera camera;    // normalised frame, working width x height (384x640 by default)
+  torch::Tensor landmarks;  // (T,33,3) float32: x, y in pixels of `camera`, confidence (0: not seen)
+  torch::Tensor silhouettes;  // (T,h,w) float32 in [0,1], any h x w with the camera's aspect
+  double fps = 30;
+  int frames() const { return static_cast<int>(landmarks.size(0)); }
+};
+
+// A dense-feature term (L_phi) plugged in by a feature source (DINOv2 in a later issue):
+// given the batch's frame indices (B) and deformed input vertices (B,V,3), its loss.
+using FeatureTerm = std::function<torch::Tensor(const torch::Tensor& frames, const torch::Tensor& vertices)>;
+
+struct TrackerOptions {
+  TrajectoryOptions trajectory;
+  int iterations = 600;           // the paper: up to 4000 (see the README for the time per iteration)
+  int batch = 8;                 // consecutive frames per step
+  double learning_rate = 1e-2;   // for the MLPs (the paper's 1e-3 needs its 4000 iterations)
+  double per_frame_learning_rate = 3e-3;  // for TrajectoryKind::kPerFrame and the offsets (1e-2 drifts)
+  bool offsets = false;           // per-vertex offsets Delta_t with ARAP (the paper's; ARAP doubles a step's time)
+  double joint_weight = 1.0;
+  double silhouette_weight = 1.0;
+  double feature_weight = 0.0;
+  double temporal_weight = 0.1;
+  double bending_weight = 1e-3;
+  double pose_weight = 1e-3;
+  double limit_weight = 1e-2;    // joint-angle limits (as in registration)
+  double arap_weight = 10.0;
+  double offset_weight = 10.0;
+  bool calibrate_landmarks = true;  // remove frame 0's landmark-vs-model bias from every frame
+  double gm_sigma = 0.15;        // Geman-McClure scale, image heights (SMPLify: 100 px)
+  bool debias_silhouette = true;   // BCE on the hard mask's values with the soft silhouette's gradient
+  render::SoftSilhouetteOptions silhouette{1.0, 1e-4, 1e-3};  // sigma in px^2 at the silhouettes' size
+  int converge_window = 200;      // stop when the mean loss of a window improves < 0.1%; 0: never
+  int log_every = 50;
+  int checkpoint_every = 200;
+  std::filesystem::path checkpoint;  // empty: no checkpoints
+  bool resume = false;               // continue from `checkpoint` when it exists
+  int stop_after = -1;               // testing: return after this many iterations (as if killed)
+  uint64_t seed = 0;
+};
+
+struct TrackingLogEntry {
+  int iteration = 0;
+  std::vector<std::pair<std::string, double>> terms;  // weighted
+  double total = 0;
+};
+
+struct TrackingResult {
+  int frames = 0;
+  torch::Tensor betas;            // (S)
+  double scale = 1;
+  torch::Tensor pose;             // (T,J,3)
+  torch::Tensor global_rotation;  // (T,3,3)
+  torch::Tensor translation;      // (T,3)
+  torch::Tensor body_vertices;    // (T,Vb,3) normalised frame
+  torch::Tensor body_joints;      // (T,24,3) normalised frame
+  torch::Tensor mesh_vertices;    // (T,V,3) the deformed input, normalised frame
+  std::vector<TrackingLogEntry> log;
+  TimingTable timings;            // per loss term and per stage
+  int iterations = 0;             // done in total (including before a resume)
+  int resumed_at = -1;            // the checkpoint's iteration, -1 when started fresh
+  bool converged = false;
+  double landmark_bias_px = 0;    // the largest frame-0 landmark bias removed
+  bool interrupted = false;       // stop_after reached
+};
+
+TrackingResult track(const body::BodyModel& model, const Registration& registration, const Binding& binding,
+                     const MatX3f& mesh_vertices, const MatX3i& mesh_faces, const TrackingObservations& observations,
+                     const body::PosePrior* prior = nullptr, const TrackerOptions& options = {},
+                     const FeatureTerm& features = {});
+
+}  // namespace atu::fit

@@ -1,0 +1,186 @@
+#include "atu/fit/tracker.h"
+
+#include <gtest/gtest.h>
+
+#include "atu/body/body_model.h"
+#include "atu/body/default_body.h"
+#include "atu/body/retarget.h"
+#include "atu/core/error.h"
+#include "atu/core/runtime.h"
+#include "atu/core/testing.h"
+#include "atu/fit/tracking_observations.h"
+#include "atu/geometry/normalize.h"
+#include "atu/io/bvh.h"
+#include "atu/render/project.h"
+#include "atu/render/shade.h"
+
+namespace atu::fit {
+namespace {
+namespace fs = std::filesystem;
+
+MatX3f matrix_of(const torch::Tensor& t) {
+  const torch::Tensor c = t.detach().contiguous();
+  return Eigen::Map<const MatX3f>(c.data_ptr<float>(), c.size(0), 3);
+}
+
+torch::Tensor normalise(const torch::Tensor& x, const geometry::Normalization& n) {
+  Eigen::Matrix3f r = n.rotation;
+  const torch::Tensor R = torch::from_blob(r.data(), {3, 3}).clone().t();
+  return n.scale * torch::matmul(x, R.t()) + torch::tensor({n.offset.x(), n.offset.y(), n.offset.z()});
+}
+
+// A short synthetic sequence: the default body plays 8 frames of CMU 01_01 (local joint
+// rotations, 10 fps) in place, seen from 60 degrees to its left at 96x160; observations are the exact
+// projected landmarks and rendered masks, the registration the exact rest pose.
+struct Sequence {
+  body::BodyModel model{body::default_body()};
+  geometry::Normalization norm;
+  MatX3f rest;  // normalised
+  Registration registration;
+  Binding binding;
+  TrackingObservations obs;
+  torch::Tensor gt_joints;  // (T,24,3) normalised
+};
+
+std::unique_ptr<Sequence> make_sequence() {
+  const fs::path clip = atu::testing::assimp_models_dir() / "BVH" / "01_01.bvh";
+  if (!fs::exists(clip)) return nullptr;
+  configure_runtime();  // single-threaded OpenBLAS, as the atu executable runs
+  auto s = std::make_unique<Sequence>();
+  torch::NoGradGuard no_grad;
+  const body::BodyModel& model = s->model;
+  body::RetargetOptions retarget;
+  retarget.fps = 10;
+  retarget.start_s = 1.5;
+  retarget.duration_s = 0.8;
+  const body::BodyMotion motion = body::retarget_bvh(io::read_bvh(clip), model.data(), retarget);
+  const int T = motion.num_frames();
+  torch::Tensor pose = motion.pose.clone();
+  pose.select(1, 0).zero_();
+  // Frame 0 is the rest pose, as the conditioning render is.
+  pose[0].zero_();
+  const geometry::TriangleMesh rest_mesh{model.data().template_vertices, model.data().faces};
+  s->norm = geometry::compute_normalization(rest_mesh, geometry::UpAxis::kPosY);
+  s->rest = s->norm.apply(model.data().template_vertices);
+  const body::BodyOutput gt = model.forward(torch::zeros({T, model.num_shapes()}), pose);
+  s->gt_joints = normalise(model.smpl_joints(gt), s->norm);
+  const torch::Tensor gt_vertices = normalise(gt.vertices, s->norm);
+  Registration& r = s->registration;
+  r.betas = torch::zeros({model.num_shapes()});
+  r.pose = torch::zeros({model.num_joints(), 3});
+  Eigen::Matrix3f rot = s->norm.rotation;
+  r.global_rotation = torch::from_blob(rot.data(), {3, 3}).clone().t();
+  r.translation = torch::tensor({s->norm.offset.x(), s->norm.offset.y(), s->norm.offset.z()});
+  r.scale = s->norm.scale;
+  r.body_vertices = s->rest;
+  s->binding = bind_mesh(s->rest, model.data().faces, s->rest, model.data().faces);
+  render::CameraSettings settings;
+  settings.width = 96;
+  settings.height = 160;
+  settings.azimuth_deg = 60;  // the jump's arm swing is mostly in depth from the front
+  s->obs.camera = render::make_camera(s->rest, settings);
+  s->obs.fps = 10;
+  const torch::Tensor lm = normalise(model.blazepose_landmarks(gt), s->norm);
+  const torch::Tensor px = render::project_vertices(lm, {s->obs.camera}).pixels;
+  s->obs.landmarks = torch::cat({px, torch::ones({T, 33, 1})}, 2).contiguous();
+  s->obs.silhouettes = torch::zeros({T, 80, 48});
+  const render::Camera small = s->obs.camera.resized(48, 80);
+  for (int t = 0; t < T; ++t) {
+    const Image mask = render::render_mask(matrix_of(gt_vertices[t]), model.data().faces, small);
+    auto a = s->obs.silhouettes.accessor<float, 3>();
+    for (int y = 0; y < 80; ++y) {
+      for (int x = 0; x < 48; ++x) a[t][y][x] = mask.at(x, y)[0] > 0 ? 1.0f : 0.0f;
+    }
+  }
+  return s;
+}
+
+double mpjpe(const torch::Tensor& joints, const torch::Tensor& gt) {
+  return ((joints - joints.select(1, 0).unsqueeze(1)) - (gt - gt.select(1, 0).unsqueeze(1))).norm(2, -1).mean().item<double>();
+}
+
+TrackerOptions quick_options() {
+  TrackerOptions o;
+  o.iterations = 150;
+  o.converge_window = 0;
+  o.log_every = 10;
+  return o;
+}
+
+TEST(Tracker, LowersJointErrorFromTheRegistrationAndKeepsFrameZero) {
+  auto s = make_sequence();
+  if (!s) GTEST_SKIP() << "assimp-testmodels not installed";
+  const TrackerOptions o = quick_options();
+  const TrackingResult r = track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, s->obs, nullptr, o);
+  const torch::Tensor rest_joints = normalise(s->model.smpl_joints(s->model.rest(s->model.zero_betas(1))), s->norm).expand_as(s->gt_joints);
+  const double before = mpjpe(rest_joints, s->gt_joints), after = mpjpe(r.body_joints, s->gt_joints);
+  std::printf("MPJPE (normalised units): registration held %.4f, tracked %.4f after %d iterations\n", before, after, r.iterations);
+  for (const auto& e : {r.log.front(), r.log.back()}) {
+    std::printf("iteration %d:", e.iteration);
+    for (const auto& [name, v] : e.terms) std::printf(" %s %.3e", name.c_str(), v);
+    std::printf("\n");
+  }
+  std::printf("%s", r.timings.report().c_str());
+  EXPECT_LT(after, 0.6 * before);
+  EXPECT_LT((r.body_joints[0] - s->gt_joints[0]).abs().max().item<double>(), 1e-4);  // frame 0 pinned
+  EXPECT_EQ(r.log.size(), 15u);
+  EXPECT_TRUE(r.timings.entries().count("term silhouette"));
+  EXPECT_TRUE(torch::isfinite(r.mesh_vertices).all().item<bool>());
+}
+
+TEST(Tracker, ResumedRunEndsLikeAnUninterruptedOne) {
+  auto s = make_sequence();
+  if (!s) GTEST_SKIP() << "assimp-testmodels not installed";
+  const fs::path dir = atu::testing::fresh_temp_dir("tracker_resume");
+  TrackerOptions o = quick_options();
+  o.iterations = 40;
+  o.checkpoint_every = 10;
+  o.offsets = true;  // offsets and ARAP go through the checkpoint too
+  o.checkpoint = dir / "a.pt";
+  const TrackingResult whole = track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, s->obs, nullptr, o);
+  o.checkpoint = dir / "b.pt";
+  o.stop_after = 25;  // "killed" at 25: the last checkpoint is at 20
+  const TrackingResult killed = track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, s->obs, nullptr, o);
+  EXPECT_TRUE(killed.interrupted);
+  o.stop_after = -1;
+  o.resume = true;
+  const TrackingResult resumed = track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, s->obs, nullptr, o);
+  EXPECT_EQ(resumed.resumed_at, 20);
+  EXPECT_EQ(resumed.iterations, 40);
+  EXPECT_TRUE(torch::allclose(resumed.mesh_vertices, whole.mesh_vertices, 1e-5, 1e-6))
+      << (resumed.mesh_vertices - whole.mesh_vertices).abs().max().item<double>();
+  EXPECT_EQ(resumed.log.size(), whole.log.size());
+}
+
+TEST(Tracker, FramesWithoutAPersonDropTheirLandmarksWithoutNaN) {
+  auto s = make_sequence();
+  if (!s) GTEST_SKIP() << "assimp-testmodels not installed";
+  TrackerOptions o = quick_options();
+  o.iterations = 30;
+  s->obs.landmarks.select(0, 3).select(1, 2).zero_();  // frame 3: nobody found
+  TrackingResult r = track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, s->obs, nullptr, o);
+  EXPECT_TRUE(torch::isfinite(r.mesh_vertices).all().item<bool>());
+  s->obs.landmarks.select(2, 2).zero_();  // no person anywhere: silhouettes only
+  r = track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, s->obs, nullptr, o);
+  EXPECT_TRUE(torch::isfinite(r.mesh_vertices).all().item<bool>());
+}
+
+TEST(Tracker, BadObservationsAreRefusedByName) {
+  auto s = make_sequence();
+  if (!s) GTEST_SKIP() << "assimp-testmodels not installed";
+  TrackerOptions o = quick_options();
+  o.iterations = 1;
+  TrackingObservations wide = s->obs;
+  wide.silhouettes = torch::zeros({s->obs.frames(), 80, 80});
+  EXPECT_THROW(track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, wide, nullptr, o), Error);
+  TrackingObservations nan = s->obs;
+  nan.landmarks = s->obs.landmarks.clone();
+  nan.landmarks[2][5][0] = std::nanf("");
+  EXPECT_THROW(track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, nan, nullptr, o), Error);
+  Binding other = s->binding;
+  other.face.pop_back();
+  EXPECT_THROW(track(s->model, s->registration, other, s->rest, s->model.data().faces, s->obs, nullptr, o), Error);
+}
+
+}  // namespace
+}  // namespace atu::fit

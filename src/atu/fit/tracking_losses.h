@@ -1,0 +1,48 @@
+// The data and regularisation terms of video tracking (the paper's eq. loss_t=t), as small
+// differentiable functions of batched tensors so the tracker, the per-frame baseline and the
+// tests share them.
+#pragma once
+
+#include <torch/torch.h>
+
+#include "atu/core/matrix_types.h"
+
+namespace atu::fit {
+
+// Geman-McClure reprojection term (eq. landmarks_2d): rho(r) = r^2 / (r^2 + sigma^2) of the
+// pixel distance r divided by the image height, weighted by confidence and averaged over the
+// confident points. projected (B,K,2), observed (B,K,2) pixels, confidence (B,K) (0: no
+// observation, e.g. a frame without a person). Zero when nothing is observed.
+torch::Tensor geman_mcclure_landmarks(const torch::Tensor& projected, const torch::Tensor& observed,
+                                      const torch::Tensor& confidence, double image_height, double sigma);
+
+// Mean binary cross-entropy between a soft silhouette alpha (B,H,W) and a target mask in
+// [0,1] (B,H,W) (eq. silhouette), with alpha clamped away from 0 and 1.
+torch::Tensor silhouette_bce(const torch::Tensor& alpha, const torch::Tensor& target);
+
+// Mean squared first difference along dim 0 of a sequence x (T,...) of consecutive frames
+// (eq. temporal_reg); zero for a single frame.
+torch::Tensor temporal_difference(const torch::Tensor& x);
+
+// As-rigid-as-possible energy of deformed (B,V,3) against rest (V,3) over edges (E,2):
+// mean over directed edges of |e'_ij - R_i e_ij|^2, R_i the best rotation of vertex i's
+// one-ring (local step, computed without gradient by a polar decomposition).
+class ArapEnergy {
+ public:
+  ArapEnergy(const MatX3f& rest_vertices, const MatX3i& faces);
+  torch::Tensor operator()(const torch::Tensor& deformed) const;
+  // R_i (B,V,3,3) for deformed (B,V,3); exposed for tests.
+  torch::Tensor rotations(const torch::Tensor& deformed) const;
+
+ private:
+  torch::Tensor from_, to_;  // (E) int64 directed edges, both directions
+  torch::Tensor rest_edges_;  // (E,3)
+  int64_t vertices_ = 0;
+};
+
+// Orthogonal polar factor of each 3x3 matrix m (N,3,3) by Newton's iteration
+// X <- (X + X^-T) / 2, inverses in closed form. Written by hand: torch's batched 3x3 inverse
+// and SVD run one LAPACK call per matrix, far slower for 10^5 matrices.
+torch::Tensor polar_rotation(const torch::Tensor& m, int iterations = 8);
+
+}  // namespace atu::fit

@@ -1,0 +1,81 @@
+#include "atu/fit/tracking_losses.h"
+
+#include <gtest/gtest.h>
+
+#include "atu/body/rotation.h"
+#include "atu/geometry/primitives.h"
+
+namespace atu::fit {
+namespace {
+
+TEST(TrackingLosses, GemanMcClureIsRobustAndIgnoresUnseenPoints) {
+  const torch::Tensor observed = torch::zeros({1, 3, 2});
+  torch::Tensor projected = torch::tensor({0.0f, 0.0f, 10.0f, 0.0f, 1000.0f, 0.0f}).view({1, 3, 2});
+  const torch::Tensor conf = torch::tensor({1.0f, 1.0f, 0.0f}).view({1, 3});
+  // rho(r) = r^2 / (r^2 + s^2) with r in image heights (100 px) and s = 0.1: point 2 unseen.
+  const double expected = (0.0 + 0.01 / (0.01 + 0.01)) / 2;
+  EXPECT_NEAR(geman_mcclure_landmarks(projected, observed, conf, 100, 0.1).item<double>(), expected, 1e-6);
+  // A far outlier saturates at 1: robust.
+  const torch::Tensor far = torch::tensor({1e5f, 0.0f}).view({1, 1, 2});
+  EXPECT_NEAR(geman_mcclure_landmarks(far, torch::zeros({1, 1, 2}), torch::ones({1, 1}), 100, 0.1).item<double>(), 1.0, 1e-6);
+  // Nothing observed: zero, finite gradient.
+  projected.requires_grad_(true);
+  const torch::Tensor none = geman_mcclure_landmarks(projected, observed, torch::zeros({1, 3}), 100, 0.1);
+  none.backward();
+  EXPECT_EQ(none.item<double>(), 0.0);
+  EXPECT_TRUE(torch::isfinite(projected.grad()).all().item<bool>());
+}
+
+TEST(TrackingLosses, GemanMcClureGradientMatchesFiniteDifferences) {
+  torch::manual_seed(1);
+  const torch::Tensor p = (torch::randn({2, 5, 2}, torch::kFloat64) * 20).requires_grad_(true);
+  const torch::Tensor o = torch::randn({2, 5, 2}, torch::kFloat64) * 20, c = torch::rand({2, 5}, torch::kFloat64);
+  geman_mcclure_landmarks(p, o, c, 64, 0.15).backward();
+  const torch::Tensor analytic = p.grad().clone();
+  torch::NoGradGuard no_grad;
+  for (int i = 0; i < 20; ++i) {
+    torch::Tensor plus = p.detach().clone(), minus = p.detach().clone();
+    plus.view(-1)[i] += 1e-6;
+    minus.view(-1)[i] -= 1e-6;
+    const double numeric = (geman_mcclure_landmarks(plus, o, c, 64, 0.15) - geman_mcclure_landmarks(minus, o, c, 64, 0.15)).item<double>() / 2e-6;
+    EXPECT_NEAR(analytic.view(-1)[i].item<double>(), numeric, 1e-6 + 1e-4 * std::abs(numeric)) << i;
+  }
+}
+
+TEST(TrackingLosses, SilhouetteBceAndTemporal) {
+  const torch::Tensor target = torch::tensor({1.0f, 0.0f}).view({1, 1, 2});
+  EXPECT_LT(silhouette_bce(target, target).item<double>(), 1e-3);
+  EXPECT_GT(silhouette_bce(1 - target, target).item<double>(), 5.0);
+  const torch::Tensor x = torch::tensor({0.0f, 1.0f, 3.0f}).view({3, 1});
+  EXPECT_NEAR(temporal_difference(x).item<double>(), (1.0 + 4.0) / 2, 1e-6);
+  EXPECT_EQ(temporal_difference(x.slice(0, 0, 1)).item<double>(), 0.0);
+}
+
+TEST(TrackingLosses, PolarRotationRecoversTheRotationOfAStretch) {
+  torch::manual_seed(2);
+  const torch::Tensor R = body::axis_angle_to_matrix(torch::randn({50, 3}));
+  const torch::Tensor q = body::axis_angle_to_matrix(torch::randn({50, 3}));
+  // m = R * (symmetric positive definite)
+  const torch::Tensor spd = torch::matmul(torch::matmul(q, torch::diag_embed(torch::rand({50, 3}) + 0.5)), q.transpose(1, 2));
+  const torch::Tensor got = polar_rotation(torch::matmul(R, spd));
+  EXPECT_LT((got - R).abs().max().item<double>(), 1e-4);
+}
+
+TEST(TrackingLosses, ArapIsZeroForRigidMotionAndPositiveForAStretch) {
+  const geometry::TriangleMesh box = geometry::make_uv_sphere({0, 0, 0}, 1.0f, 8, 12);
+  const ArapEnergy arap(box.vertices, box.faces);
+  const torch::Tensor rest = torch::from_blob(const_cast<float*>(box.vertices.data()), {1, box.vertices.rows(), 3}).clone();
+  const torch::Tensor R = body::axis_angle_to_matrix(torch::tensor({{0.3f, -0.7f, 0.2f}}));
+  const torch::Tensor moved = torch::matmul(rest, R.transpose(1, 2)) + torch::tensor({1.0f, 2.0f, 3.0f});
+  EXPECT_LT(arap(moved).item<double>(), 1e-8);
+  torch::Tensor stretched = rest.clone();
+  stretched.select(2, 1).mul_(1.5f);
+  EXPECT_GT(arap(stretched).item<double>(), 1e-3);
+  // Gradient flows to the deformed positions.
+  stretched.requires_grad_(true);
+  arap(stretched).backward();
+  EXPECT_GT(stretched.grad().abs().sum().item<double>(), 0.0);
+}
+
+}  // namespace
+}  // namespace atu::fit

@@ -1,0 +1,89 @@
+#include "atu/fit/tracking_observations.h"
+
+#include <cmath>
+
+#include "atu/core/error.h"
+#include "atu/core/log.h"
+#include "atu/core/progress.h"
+#include "atu/vision/landmark_smoother.h"
+
+namespace atu::fit {
+
+torch::Tensor frame_silhouette(const Image& frame, int height, int width, int threshold) {
+  torch::Tensor out = torch::zeros({height, width});
+  torch::Tensor count = torch::zeros({height, width});
+  auto o = out.accessor<float, 2>();
+  auto c = count.accessor<float, 2>();
+  for (int y = 0; y < frame.height; ++y) {
+    const int ty = std::min(height - 1, static_cast<int>(static_cast<int64_t>(y) * height / frame.height));
+    for (int x = 0; x < frame.width; ++x) {
+      const int tx = std::min(width - 1, static_cast<int>(static_cast<int64_t>(x) * width / frame.width));
+      const uint8_t* p = frame.at(x, y);
+      bool background = true;
+      for (int k = 0; k < std::min(3, frame.channels); ++k) background = background && p[k] > threshold;
+      o[ty][tx] += background ? 0.0f : 1.0f;
+      c[ty][tx] += 1.0f;
+    }
+  }
+  return out / count.clamp_min(1.0f);
+}
+
+TrackingObservations make_tracking_observations(const std::vector<Image>& frames, double fps, const render::Camera& camera,
+                                                vision::BlazePose& pose, const ObservationOptions& o,
+                                                ObservationReport* report) {
+  if (frames.empty()) fail(ErrorCode::kBadValue, "tracking", "", "the video has no frames");
+  const Image& first = frames.front();
+  const double aspect = static_cast<double>(first.width) / first.height;
+  const double camera_aspect = static_cast<double>(camera.width) / camera.height;
+  if (std::abs(aspect / camera_aspect - 1) > 0.02) {
+    fail(ErrorCode::kBadValue, "tracking", "",
+         "the video is {}x{} (aspect {:.3f}) but the conditioning camera is {}x{} (aspect {:.3f}): the video model must "
+         "keep the first frame's aspect ratio (or pass the camera it was made with, --camera)",
+         first.width, first.height, aspect, camera.width, camera.height, camera_aspect);
+  }
+  TrackingObservations obs;
+  obs.camera = camera;
+  obs.fps = fps;
+  const int T = static_cast<int>(frames.size());
+  const int sil_w = std::max(8, static_cast<int>(std::lround(camera.width * o.silhouette_scale)));
+  const int sil_h = std::max(8, static_cast<int>(std::lround(camera.height * o.silhouette_scale)));
+  obs.landmarks = torch::zeros({T, 33, 3});
+  obs.silhouettes = torch::zeros({T, sil_h, sil_w});
+  ObservationReport r;
+  r.frames = T;
+  vision::LandmarkSmoother smoother;
+  pose.reset_tracking();
+  Progress progress("landmarks and silhouettes", T);
+  auto lm = obs.landmarks.accessor<float, 3>();
+  for (int t = 0; t < T; ++t) {
+    const Image& frame = frames[t];
+    if (frame.width != first.width || frame.height != first.height) {
+      fail(ErrorCode::kBadValue, "tracking", "", "frame {} is {}x{}, frame 0 {}x{}", t, frame.width, frame.height,
+           first.width, first.height);
+    }
+    const vision::PoseResult p = pose.track(frame);
+    const auto smoothed = smoother.smooth(p, t / fps);
+    if (p.found) {
+      const double sx = static_cast<double>(camera.width) / frame.width, sy = static_cast<double>(camera.height) / frame.height;
+      for (int k = 0; k < 33; ++k) {
+        lm[t][k][0] = static_cast<float>(smoothed[k].x * sx);
+        lm[t][k][1] = static_cast<float>(smoothed[k].y * sy);
+        lm[t][k][2] = smoothed[k].visibility >= o.min_confidence ? static_cast<float>(smoothed[k].visibility) : 0.0f;
+      }
+    } else {
+      ++r.frames_without_person;
+      r.missing.push_back(t);
+    }
+    obs.silhouettes[t] = frame_silhouette(frame, sil_h, sil_w, o.background_threshold);
+    progress.advance();
+  }
+  progress.finish();
+  if (r.frames_without_person > 0) {
+    spdlog::warn("tracking: no person found in {} of {} frames; their landmark term is dropped (silhouettes still used)",
+                 r.frames_without_person, T);
+  }
+  if (report) *report = r;
+  return obs;
+}
+
+}  // namespace atu::fit
