@@ -344,3 +344,25 @@ TEST(Cli, RegisterFitsAndBindsARealMeshAndRejectsABox) {
 
 }  // namespace
 }  // namespace atu
+
+namespace atu {
+namespace {
+
+TEST(Cli, TrackRefusesBadArgumentsByName) {
+  const auto dir = testing::fresh_temp_dir("cli_track");
+  write_file_atomic(dir / "file.txt", "not a folder", "test");
+  write_file_atomic(dir / "tri.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "test");
+  const std::string mesh = (dir / "tri.obj").string();
+  CommandResult r = run_atu("track --mesh " + mesh + " --video v.mp4 --registration reg -o " + (dir / "file.txt").string(), dir);
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(last_line(r.err).find("not a folder"), std::string::npos) << r.err;
+  r = run_atu("track --mesh " + mesh + " --video v.mp4 --registration " + (dir / "none").string() + " -o " + (dir / "out").string(), dir);
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(last_line(r.err).find("registration.npz"), std::string::npos) << r.err;
+  r = run_atu("bench tracking --sequences " + (dir / "file.txt").string(), dir);
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(last_line(r.err).find("not JSON"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace atu

@@ -212,11 +212,19 @@ TrackingBenchmarkResult run_tracking_benchmark(const std::vector<TrackingSequenc
   result.methods = options.methods;
   result.results.assign(options.methods.size(), {});
   std::map<std::string, std::unique_ptr<body::BodyModel>> models;
+  const auto spec_of = [&](const TrackingSequence& seq) {
+    return seq.model == "makehuman" ? "makehuman:" + (options.shared_dir / "makehuman").string() : seq.model;
+  };
+  // Every model and clip up front, so a bad definition fails before hours of tracking.
   for (const TrackingSequence& seq : sequences) {
-    const std::string spec = seq.model == "makehuman" ? "makehuman:" + (options.shared_dir / "makehuman").string() : seq.model;
-    auto& slot = models[spec];
-    if (!slot) slot = std::make_unique<body::BodyModel>(body::load_body_model(spec));
-    const body::BodyModel& model = *slot;
+    auto& slot = models[spec_of(seq)];
+    if (!slot) slot = std::make_unique<body::BodyModel>(body::load_body_model(spec_of(seq)));
+    if (options.prior) options.prior->model_joints(slot->data());  // throws naming the missing joint
+    const std::filesystem::path clip = clip_path(seq.clip, options.debian_models_dir, options.shared_dir);
+    if (!std::filesystem::exists(clip)) fail(ErrorCode::kNotFound, kStage, clip.string(), "sequence {}: clip not found", seq.name);
+  }
+  for (const TrackingSequence& seq : sequences) {
+    const body::BodyModel& model = *models[spec_of(seq)];
     const std::filesystem::path clip = clip_path(seq.clip, options.debian_models_dir, options.shared_dir);
     body::RetargetOptions retarget;
     retarget.fps = seq.fps;
