@@ -55,7 +55,6 @@ torch::Tensor gaussian_smooth(const torch::Tensor& x, double sigma) {  // along 
   const int64_t T = x.size(0);
   const int radius = static_cast<int>(std::ceil(3 * sigma));
   torch::Tensor out = torch::zeros_like(x);
-  torch::Tensor total = torch::zeros({});
   std::vector<double> w;
   for (int k = -radius; k <= radius; ++k) w.push_back(std::exp(-0.5 * k * k / (sigma * sigma)));
   double sum = 0;
@@ -64,7 +63,6 @@ torch::Tensor gaussian_smooth(const torch::Tensor& x, double sigma) {  // along 
     const torch::Tensor idx = (torch::arange(T, torch::kInt64) + k).clamp(0, T - 1);
     out = out + x.index_select(0, idx) * (w[k + radius] / sum);
   }
-  (void)total;
   return out;
 }
 

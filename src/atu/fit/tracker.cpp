@@ -83,7 +83,7 @@ class Deformer {
   float scale_ = 1;
 };
 
-void check_inputs(const body::BodyModel& model, const Binding& binding, const MatX3f& mesh_vertices,
+void check_inputs(const Binding& binding, const MatX3f& mesh_vertices,
                   const TrackingObservations& obs) {
   if (static_cast<Eigen::Index>(binding.face.size()) != mesh_vertices.rows()) {
     fail(ErrorCode::kBadValue, kStage, "", "the binding has {} vertices, the mesh {}", binding.face.size(),
@@ -105,7 +105,6 @@ void check_inputs(const body::BodyModel& model, const Binding& binding, const Ma
   if (!torch::isfinite(obs.landmarks).all().item<bool>() || !torch::isfinite(obs.silhouettes).all().item<bool>()) {
     fail(ErrorCode::kBadValue, kStage, "", "observations hold NaN or Inf");
   }
-  (void)model;
 }
 
 }  // namespace
@@ -113,7 +112,7 @@ void check_inputs(const body::BodyModel& model, const Binding& binding, const Ma
 TrackingResult track(const body::BodyModel& model, const Registration& registration, const Binding& binding,
                      const MatX3f& mesh_vertices, const MatX3i& mesh_faces, const TrackingObservations& obs,
                      const body::PosePrior* prior, const TrackerOptions& o, const FeatureTerm& features) {
-  check_inputs(model, binding, mesh_vertices, obs);
+  check_inputs(binding, mesh_vertices, obs);
   torch::manual_seed(o.seed);
   const int T = obs.frames(), J = model.num_joints();
   TrackingResult result;
@@ -316,7 +315,6 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
       spdlog::debug("tracking {}: loss {:.4e};{}", done, value, line);
       result.log.push_back(e);
       progress.set_status(fmt::format("loss {:.4f}", value));
-      (void)B;
     }
     progress.set(done);
     window_sum += value;

@@ -8,7 +8,6 @@
 #include "atu/core/error.h"
 #include "atu/core/runtime.h"
 #include "atu/core/testing.h"
-#include "atu/fit/tracking_observations.h"
 #include "atu/geometry/normalize.h"
 #include "atu/io/bvh.h"
 #include "atu/render/project.h"

@@ -21,12 +21,12 @@ TrajectoryImpl::TrajectoryImpl(int frames, int joints, const TrajectoryOptions& 
     f[k] = static_cast<float>(2 * M_PI * lowest * std::pow(highest / lowest, t));
   }
   frequencies_ = register_buffer("frequencies", torch::tensor(f));
-  pose_ = register_module("pose_mlp", make_mlp((joints - 1) * 3, "pose"));
-  rotation_ = register_module("rotation_mlp", make_mlp(3, "rotation"));
-  translation_ = register_module("translation_mlp", make_mlp(3, "translation"));
+  pose_ = register_module("pose_mlp", make_mlp((joints - 1) * 3));
+  rotation_ = register_module("rotation_mlp", make_mlp(3));
+  translation_ = register_module("translation_mlp", make_mlp(3));
 }
 
-torch::nn::Sequential TrajectoryImpl::make_mlp(int out, const std::string&) {
+torch::nn::Sequential TrajectoryImpl::make_mlp(int out) {
   torch::nn::Sequential mlp;
   int in = options_.encoding;
   for (int l = 0; l + 1 < options_.layers; ++l) {

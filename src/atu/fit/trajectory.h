@@ -44,7 +44,7 @@ class TrajectoryImpl : public torch::nn::Module {
   int frames() const { return frames_; }
 
  private:
-  torch::nn::Sequential make_mlp(int out, const std::string& name);
+  torch::nn::Sequential make_mlp(int out);
   int frames_, joints_;
   TrajectoryOptions options_;
   torch::Tensor frequencies_;  // (encoding/2)

@@ -41,7 +41,6 @@ TrackedVideo track_video(const InputMesh& input, const body::BodyModel& model, c
   TrackedVideo out;
   out.fps = fps;
   out.camera = o.camera ? o.camera->resized(o.width, o.height) : conditioning_camera(vertices, o.width, o.height);
-  out.camera = out.camera.resized(o.width, o.height);
   fit::TrackingObservations obs = fit::make_tracking_observations(frames, fps, out.camera, pose, o.observations, &out.observations);
   // Does frame 0 show this mesh from this camera? IoU of the silhouettes at the silhouette size.
   {
