@@ -111,7 +111,7 @@ void add_generate_command(CLI::App& app, Commands& commands) {
     request.num_frames = clip.num_frames();
     request.fps = o->fps;
     if (!o->conditioning.empty()) io::write_image(o->conditioning, request.conditioning);
-    generator.generate(request, o->output);
+    (void)generator.generate(request, o->output);
     spdlog::info("wrote {} ({} frames, {}x{}, {} fps){}", o->output, clip.num_frames(), reference.camera.width,
                  reference.camera.height, o->fps, o->gt.empty() ? "" : " and " + o->gt);
   }});

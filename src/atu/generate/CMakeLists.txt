@@ -1,6 +1,6 @@
 atu_layer(generate
-  SOURCES mocap_reference.cpp prompt.cpp
+  SOURCES command_generator.cpp mocap_reference.cpp prompt.cpp video_generator.cpp
   DEPS atu_body atu_render atu_io
   TORCH)
 
-atu_layer_tests(generate SOURCES mocap_reference_test.cpp TORCH)
+atu_layer_tests(generate SOURCES mocap_reference_test.cpp video_backends_test.cpp TORCH)

@@ -9,6 +9,7 @@
 #include "atu/core/log.h"
 #include "atu/core/progress.h"
 #include "atu/geometry/triangle_mesh.h"
+#include "atu/io/image_io.h"
 #include "atu/io/npy.h"
 #include "atu/io/video_io.h"
 
@@ -63,14 +64,25 @@ MocapReference plan_mocap_reference(const body::BodyModel& model, const body::Bo
   MocapReference ref;
 
   // The view: the rest pose (with the clip's shape) normalised and framed as `atu render`
-  // frames any mesh.
+  // frames any mesh, or the start's.
   const torch::Tensor betas = clip.betas.defined() ? clip.betas.to(torch::kFloat32).view({1, -1}) : model.zero_betas(1);
   const body::BodyOutput rest = model.rest(betas);
-  geometry::TriangleMesh rest_mesh;
-  rest_mesh.vertices = to_matrix(rest.vertices[0]);
-  rest_mesh.faces = data.faces;
-  ref.normalization = geometry::compute_normalization(rest_mesh, geometry::UpAxis::kPosY);
-  ref.camera = render::make_camera(ref.normalization.apply(rest_mesh.vertices), options.camera);
+  if (options.start) {
+    if (!options.start->pose.defined() || options.start->pose.size(0) != model.num_joints()) {
+      fail(ErrorCode::kBadValue, kStage, clip.source, "the start pose must have one rotation per joint of {}", data.name);
+    }
+    ref.normalization = options.start->normalization;
+    ref.camera = options.start->camera;
+  } else {
+    geometry::TriangleMesh rest_mesh;
+    rest_mesh.vertices = to_matrix(rest.vertices[0]);
+    rest_mesh.faces = data.faces;
+    ref.normalization = geometry::compute_normalization(rest_mesh, geometry::UpAxis::kPosY);
+    ref.camera = render::make_camera(ref.normalization.apply(rest_mesh.vertices), options.camera);
+  }
+  const torch::Tensor start_pose = options.start ? options.start->pose.to(torch::kFloat64).view({-1, 3})
+                                                 : torch::zeros({model.num_joints(), 3}, torch::kFloat64);
+  const torch::Tensor start_rotation = body::axis_angle_to_matrix(start_pose);  // (J,3,3)
 
   const int F = clip.num_frames();
   const torch::Tensor rest_joints = rest.joints[0].to(torch::kFloat64);  // (J,3)
@@ -99,13 +111,15 @@ MocapReference plan_mocap_reference(const body::BodyModel& model, const body::Bo
   pelvis.select(1, 0).copy_(root_rest[0] + offset.select(1, 0));
   pelvis.select(1, 2).copy_(root_rest[2] + offset.select(1, 1));
 
-  // Blend in from the rest pose: rotations by slerp from the identity, the pelvis by lerp.
+  // Blend in from the start pose: joint rotations by slerp from the start's (the identity for
+  // the rest pose), the root's from the identity, the pelvis by lerp.
   for (int k = 0; k < F; ++k) {
     const double t = k / clip.fps;
     const double w = options.blend_in_s > 0 ? smoothstep(t / options.blend_in_s) : 1.0;
     if (w >= 1.0) continue;
-    const torch::Tensor principal = body::matrix_to_axis_angle(body::axis_angle_to_matrix(pose[k]));
-    pose[k].copy_(principal * w);
+    const torch::Tensor relative = torch::matmul(start_rotation.transpose(1, 2), body::axis_angle_to_matrix(pose[k]));
+    pose[k].copy_(body::matrix_to_axis_angle(
+        torch::matmul(start_rotation, body::axis_angle_to_matrix(body::matrix_to_axis_angle(relative) * w))));
     const torch::Tensor root_aa = body::matrix_to_axis_angle(R[k]);
     R[k].copy_(body::axis_angle_to_matrix(root_aa * w));
     pelvis[k].copy_(root_rest + (pelvis[k] - root_rest) * w);
@@ -121,20 +135,30 @@ MocapReference plan_mocap_reference(const body::BodyModel& model, const body::Bo
   return ref;
 }
 
+namespace {
+
+// The filmed surface for posed body vertices (Vb,3) in the model frame.
+Image render_body(const body::BodyModel& model, const MocapReference& reference, const torch::Tensor& body_vertices,
+                  const render::ShadeOptions& shade) {
+  const MatX3f normalized = reference.normalization.apply(to_matrix(body_vertices));
+  if (reference.surface) {
+    return render::render_shaded(reference.surface(normalized), reference.surface_faces, reference.camera, shade);
+  }
+  return render::render_shaded(normalized, model.data().faces, reference.camera, shade);
+}
+
+}  // namespace
+
 Image render_reference_frame(const body::BodyModel& model, const MocapReference& reference, int frame,
                              const render::ShadeOptions& shade) {
   torch::NoGradGuard no_grad;
   const body::BodyOutput out = body::pose_motion(model, reference.motion, frame, frame + 1);
-  return render::render_shaded(reference.normalization.apply(to_matrix(out.vertices[0])), model.data().faces,
-                               reference.camera, shade);
+  return render_body(model, reference, out.vertices[0], shade);
 }
 
 Image render_conditioning(const body::BodyModel& model, const MocapReference& reference,
                           const render::ShadeOptions& shade) {
-  torch::NoGradGuard no_grad;
-  const body::BodyOutput rest = model.rest(reference.motion.betas.to(torch::kFloat32).view({1, -1}));
-  return render::render_shaded(reference.normalization.apply(to_matrix(rest.vertices[0])), model.data().faces,
-                               reference.camera, shade);
+  return render_reference_frame(model, reference, 0, shade);
 }
 
 void write_mocap_reference(const body::BodyModel& model, const MocapReference& reference,
@@ -155,8 +179,7 @@ void write_mocap_reference(const body::BodyModel& model, const MocapReference& r
     const int end = std::min(F, begin + kChunk);
     const body::BodyOutput out = body::pose_motion(model, motion, begin, end);
     for (int k = 0; k < end - begin; ++k) {
-      writer.write(render::render_shaded(reference.normalization.apply(to_matrix(out.vertices[k])), model.data().faces,
-                                         camera, shade));
+      writer.write(render_body(model, reference, out.vertices[k], shade));
     }
     if (with_gt) {
       const std::vector<float> v = floats(out.vertices), s = floats(model.smpl_joints(out)),
@@ -205,13 +228,17 @@ void write_mocap_reference(const body::BodyModel& model, const MocapReference& r
 MocapGenerator::MocapGenerator(const body::BodyModel& model, MocapReference reference, std::filesystem::path gt_path)
     : model_(model), reference_(std::move(reference)), gt_path_(std::move(gt_path)) {}
 
-void MocapGenerator::generate(const GenerationRequest& request, const std::filesystem::path& video_path) {
+GenerationResult MocapGenerator::generate(const GenerationRequest& request, const std::filesystem::path& video_path) {
+  double difference = 0;
   if (!request.conditioning.empty()) {
-    const Image expected = render_conditioning(model_, reference_);
-    if (expected.width != request.conditioning.width || expected.height != request.conditioning.height) {
+    if (reference_.camera.width != request.conditioning.width || reference_.camera.height != request.conditioning.height) {
       fail(ErrorCode::kBadValue, kStage, video_path.string(),
            "the conditioning image is {}x{}, the reference camera renders {}x{}", request.conditioning.width,
-           request.conditioning.height, expected.width, expected.height);
+           request.conditioning.height, reference_.camera.width, reference_.camera.height);
+    }
+    difference = io::mean_absolute_difference(render_conditioning(model_, reference_), request.conditioning);
+    if (difference > kFirstFrameWarnDifference) {
+      spdlog::warn("{}: frame 0 differs from the conditioning image by {:.1f} per channel value", kStage, difference);
     }
   }
   if (request.num_frames > 0 && request.num_frames < reference_.motion.num_frames()) {
@@ -220,6 +247,19 @@ void MocapGenerator::generate(const GenerationRequest& request, const std::files
   spdlog::info("mocap backend: {} frames of {} (prompt ignored: the motion is the clip)", reference_.motion.num_frames(),
                reference_.motion.source);
   write_mocap_reference(model_, reference_, video_path, gt_path_);
+  GenerationResult result;
+  result.frames = reference_.motion.num_frames();
+  result.fps = reference_.motion.fps;
+  result.width = reference_.camera.width;
+  result.height = reference_.camera.height;
+  result.first_frame_difference = difference;
+  result.provenance = {{"backend", "mocap"},
+                       {"note", "reference generator: a stand-in for a video model; the prompt is not used"},
+                       {"motion", reference_.motion.source},
+                       {"model", model_.data().name},
+                       {"carried_surface", static_cast<bool>(reference_.surface)},
+                       {"ground_truth", gt_path_.string()}};
+  return result;
 }
 
 }  // namespace atu::generate

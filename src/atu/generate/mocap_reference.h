@@ -17,6 +17,8 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
+#include <optional>
 #include <string>
 
 #include "atu/body/body_model.h"
@@ -28,8 +30,17 @@
 
 namespace atu::generate {
 
+// Where the motion starts when it is not the rest pose framed alone: a registered mesh's
+// body (pose, and where it stands in the mesh's normalised frame) and the mesh's camera.
+struct MocapStart {
+  torch::Tensor pose;                     // (J,3) axis-angle, the registration's
+  geometry::Normalization normalization;  // normalised = scale * rotation * model + offset
+  render::Camera camera;                  // the conditioning camera, normalised frame
+};
+
 struct MocapReferenceOptions {
-  double blend_in_s = 0.5;        // from the rest pose into the clip
+  std::optional<MocapStart> start;  // default: the rest pose, normalised and framed as atu render does
+  double blend_in_s = 0.5;        // from the start pose into the clip
   double max_root_offset = 0.12;  // body heights of horizontal drift before it is squashed
   render::CameraSettings camera;  // front camera framing the rest pose, 768x1280
   render::ShadeOptions shade;
@@ -40,6 +51,10 @@ struct MocapReference {
   body::BodyMotion motion;                // played frames, model frame
   geometry::Normalization normalization;  // normalised from model frame
   render::Camera camera;                  // in the normalised frame
+  // What is filmed: the body itself, or a surface it carries (the input mesh through its
+  // binding): normalised body vertices (Vb,3) -> surface vertices (V,3), with its faces.
+  std::function<MatX3f(const MatX3f&)> surface;
+  MatX3i surface_faces;
 };
 
 // clip: the retargeted motion, already cut to the wanted start and duration.
@@ -49,7 +64,7 @@ MocapReference plan_mocap_reference(const body::BodyModel& model, const body::Bo
 // Renders frame k (RGB, the camera's size).
 Image render_reference_frame(const body::BodyModel& model, const MocapReference& reference, int frame,
                              const render::ShadeOptions& shade = {});
-// The conditioning image I_0: the rest pose, identical to frame 0.
+// The conditioning image I_0: frame 0 (the rest or start pose).
 Image render_conditioning(const body::BodyModel& model, const MocapReference& reference,
                           const render::ShadeOptions& shade = {});
 
@@ -59,12 +74,13 @@ void write_mocap_reference(const body::BodyModel& model, const MocapReference& r
                            const render::ShadeOptions& shade = {});
 
 // The `mocap` backend behind the VideoGenerator interface: the prompt is recorded, not used;
-// the conditioning image must be this model's rest render (checked).
+// the conditioning image must be the reference's frame 0 at its size (checked).
 class MocapGenerator : public VideoGenerator {
  public:
   MocapGenerator(const body::BodyModel& model, MocapReference reference, std::filesystem::path gt_path = {});
   std::string name() const override { return "mocap"; }
-  void generate(const GenerationRequest& request, const std::filesystem::path& video_path) override;
+  GenerationResult generate(const GenerationRequest& request, const std::filesystem::path& video_path) override;
+  const MocapReference& reference() const { return reference_; }
 
  private:
   const body::BodyModel& model_;

@@ -10,6 +10,7 @@
 #include "atu/core/testing.h"
 #include "atu/generate/prompt.h"
 #include "atu/io/bvh.h"
+#include "atu/io/image_io.h"
 #include "atu/io/npy.h"
 #include "atu/io/video_io.h"
 
@@ -34,12 +35,6 @@ int foreground_pixels(const Image& rgb) {
   return n;
 }
 
-double mean_abs_difference(const Image& a, const Image& b) {
-  double sum = 0.0;
-  for (size_t i = 0; i < a.pixels.size(); ++i) sum += std::abs(int(a.pixels[i]) - int(b.pixels[i]));
-  return sum / a.pixels.size();
-}
-
 TEST(MocapReference, FiveSecondVideoOfTheDefaultBodyDoing0101) {
   ATU_REQUIRE_FILE(clip_01_01());
   const body::BodyMotion clip = body::retarget_bvh(io::read_bvh(clip_01_01()), model().data(), {30.0, 0.0, 5.0});
@@ -59,7 +54,9 @@ TEST(MocapReference, FiveSecondVideoOfTheDefaultBodyDoing0101) {
     const int fg = foreground_pixels(frame);
     smallest = std::min(smallest, fg);
     largest = std::max(largest, fg);
-    if (frames == 0) EXPECT_LT(mean_abs_difference(frame, conditioning), 1.5);  // H.264 noise only
+    if (frames == 0) {
+      EXPECT_LT(io::mean_absolute_difference(frame, conditioning), 1.5);  // H.264 noise only
+    }
     ++frames;
   }
   EXPECT_EQ(frames, 150);

@@ -2,8 +2,10 @@
 
 #include <stb/stb_image.h>
 #include <stb/stb_image_write.h>
+#include <stb/stb_image_resize.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <cctype>
 #include <string>
 
@@ -64,6 +66,30 @@ void write_image(const std::filesystem::path& path, const Image& image) {
   }
   if (!ok) fail(ErrorCode::kIo, "image write", path.string(), "encoder failed");
   write_file_atomic(path, encoded, "image write");
+}
+
+Image resize_image(const Image& image, int width, int height) {
+  if (image.empty() || width <= 0 || height <= 0) {
+    fail(ErrorCode::kBadValue, "image resize", "", "cannot resize a {}x{} image to {}x{}", image.width, image.height, width,
+         height);
+  }
+  if (image.width == width && image.height == height) return image;
+  Image out(width, height, image.channels);
+  if (!stbir_resize_uint8(image.pixels.data(), image.width, image.height, 0, out.pixels.data(), width, height, 0,
+                          image.channels)) {
+    fail(ErrorCode::kInternal, "image resize", "", "stb_image_resize failed");
+  }
+  return out;
+}
+
+double mean_absolute_difference(const Image& a, const Image& b) {
+  if (a.width != b.width || a.height != b.height || a.channels != b.channels || a.empty()) {
+    fail(ErrorCode::kBadValue, "image compare", "", "images of {}x{}x{} and {}x{}x{} cannot be compared", a.width, a.height,
+         a.channels, b.width, b.height, b.channels);
+  }
+  double sum = 0;
+  for (size_t i = 0; i < a.pixels.size(); ++i) sum += std::abs(int(a.pixels[i]) - int(b.pixels[i]));
+  return sum / static_cast<double>(a.pixels.size());
 }
 
 }  // namespace atu::io
