@@ -4,13 +4,18 @@
 #include <array>
 #include <cstdio>
 #include <fstream>
+#include <signal.h>
 #include <sys/wait.h>
+
+#include <chrono>
+#include <thread>
 
 #include <nlohmann/json.hpp>
 
 #include "atu/core/atomic_file.h"
 #include "atu/core/testing.h"
 #include "atu/io/image_io.h"
+#include "atu/io/npy.h"
 #include "atu/io/video_io.h"
 
 namespace atu {
@@ -173,15 +178,111 @@ TEST(Cli, BodyInfoAndExport) {
   EXPECT_FALSE(fs::exists(dir / "m.npz"));
 }
 
-TEST(Cli, DemoRendersTheDefaultBody) {
+bool have_pipeline_models() {
+  return fs::exists(std::string(std::getenv("HOME") ? std::getenv("HOME") : "") +
+                    "/.local/share/atu/models/mediapipe-pose-0.5.1675469404/pose_landmark_full.tflite") ||
+         std::getenv("ATU_DATA_DIR") != nullptr;
+}
+
+// Small sizes and few iterations: the whole pipeline in seconds.
+const char* kQuick = " --width 192 --height 320 --duration 0.4 --work-width 96 --work-height 160 --views 8";
+
+TEST(Cli, DemoRunsTheWholePipelineAndPrintsTheTrackingError) {
   const auto dir = testing::fresh_temp_dir("cli_demo");
-  const CommandResult r = run_atu("demo -o " + (dir / "out").string(), dir);
+  const CommandResult r = run_atu("demo -o " + (dir / "out").string() + kQuick + " --iterations 20", dir);
+  if (r.status != 0 && r.err.find("setup.sh") != std::string::npos) GTEST_SKIP() << "BlazePose models not installed";
   ASSERT_EQ(r.status, 0) << r.err;
-  const Image first = io::read_image(dir / "out" / "first_frame.png");
-  EXPECT_EQ(first.width, 768);
-  EXPECT_EQ(first.height, 1280);
-  EXPECT_LT(first.at(384, 640)[0], 250);
-  EXPECT_TRUE(fs::exists(dir / "out" / "camera.json"));
+  EXPECT_NE(r.out.find("MPJPE"), std::string::npos) << r.out;
+  for (const char* f : {"first_frame.png", "prompt.txt", "animation.glb", "animation_skinned.glb", "motion.npz", "motion.bvh",
+                        "preview.mp4", "evaluation.json", "summary.json"}) {
+    EXPECT_TRUE(fs::exists(dir / "out" / f)) << f;
+  }
+  EXPECT_EQ(io::read_image(dir / "out" / "first_frame.png").width, 192);
+  EXPECT_NE(read_file(dir / "out" / "prompt.txt", "test").find("boxing"), std::string::npos);
+}
+
+// Runs a shell command line; stdout and stderr as run_atu.
+CommandResult run_shell(const std::string& line, const fs::path& dir) {
+  const fs::path out = dir / "stdout.txt", err = dir / "stderr.txt";
+  CommandResult r;
+  const int raw = std::system(("bash -c \"" + line + "\" >" + out.string() + " 2>" + err.string()).c_str());
+  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  r.out = read_file(out, "test");
+  r.err = read_file(err, "test");
+  return r;
+}
+
+std::vector<float> npz_values(const fs::path& path, const std::string& key) {
+  return io::read_npz(path).at(key).values<float>();
+}
+
+TEST(Cli, AnimateKilledDuringTrackingResumesToTheSameResult) {
+  if (!have_pipeline_models()) GTEST_SKIP() << "BlazePose models not installed";
+  const auto dir = testing::fresh_temp_dir("cli_resume");
+  const std::string mesh = (dir / "body.ply").string();
+  ASSERT_EQ(run_atu("body export --model default -o " + mesh, dir).status, 0);
+  const std::string args = "animate " + mesh + " --prompt boxing" + kQuick +
+                           " --iterations 120 --checkpoint-every 10 --converge-window 0 --no-preview --no-skinned -o ";
+  const CommandResult whole = run_atu(args + (dir / "whole").string(), dir);
+  ASSERT_EQ(whole.status, 0) << whole.err;
+
+  // The same command, killed (SIGKILL: no chance to clean up) once tracking has a checkpoint.
+  const fs::path work = dir / "killed";
+  FILE* shell = popen((std::string(ATU_EXECUTABLE) + " " + args + work.string() + " >/dev/null 2>&1 & echo $!").c_str(), "r");
+  ASSERT_NE(shell, nullptr);
+  int pid = 0;
+  ASSERT_EQ(std::fscanf(shell, "%d", &pid), 1);
+  pclose(shell);
+  bool checkpointed = false;
+  for (int i = 0; i < 1200 && !checkpointed; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    checkpointed = fs::exists(work / "tracking" / "checkpoint.pt");
+  }
+  ::kill(pid, SIGKILL);
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  ASSERT_TRUE(checkpointed) << "no checkpoint appeared";
+  ASSERT_FALSE(fs::exists(work / "tracking" / "tracking.npz")) << "tracking finished before the kill: make it longer";
+  const nlohmann::json manifest = nlohmann::json::parse(read_file(work / "manifest.json", "test"));
+  EXPECT_TRUE(manifest["stages"].contains("video"));
+  EXPECT_FALSE(manifest["stages"].contains("tracking"));
+
+  const CommandResult resumed = run_atu(args + work.string(), dir);
+  ASSERT_EQ(resumed.status, 0) << resumed.err;
+  EXPECT_NE(resumed.out.find("resumed at"), std::string::npos) << resumed.out;
+  for (const char* key : {"pose", "translation", "mesh_vertices"}) {
+    const std::vector<float> a = npz_values(dir / "whole" / "tracking" / "tracking.npz", key);
+    const std::vector<float> b = npz_values(work / "tracking" / "tracking.npz", key);
+    ASSERT_EQ(a.size(), b.size()) << key;
+    float worst = 0;
+    for (size_t i = 0; i < a.size(); ++i) worst = std::max(worst, std::abs(a[i] - b[i]));
+    EXPECT_LT(worst, 1e-5f) << key;
+  }
+  EXPECT_EQ(io::read_npz(dir / "whole" / "motion.npz").at("poses").values<float>(),
+            io::read_npz(work / "motion.npz").at("poses").values<float>());
+}
+
+TEST(Cli, AnimateOnAFullDiskFailsCleanlyAndKeepsEarlierStages) {
+  if (!have_pipeline_models()) GTEST_SKIP() << "BlazePose models not installed";
+  const auto dir = testing::fresh_temp_dir("cli_disk_full");
+  const std::string mesh = (dir / "body.ply").string();
+  ASSERT_EQ(run_atu("body export --model default -o " + mesh, dir).status, 0);
+  const fs::path work = dir / "work";
+  // Files above 2.4 MB cannot be written (ulimit -f; SIGXFSZ ignored, so writes fail with
+  // EFBIG as on a full disk): the 2.7 MB animation.glb is the first such file.
+  const CommandResult r = run_shell("ulimit -f 2400; trap '' XFSZ; exec " + std::string(ATU_EXECUTABLE) + " animate " + mesh +
+                                        " --prompt boxing" + kQuick + " --iterations 10 -o " + work.string(),
+                                    dir);
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_NE(last_line(r.err).find("atu: error: glTF export"), std::string::npos) << r.err;
+  EXPECT_NE(last_line(r.err).find("disk full"), std::string::npos) << r.err;
+  const nlohmann::json manifest = nlohmann::json::parse(read_file(work / "manifest.json", "test"));
+  for (const char* stage : {"prepare", "registration", "video", "tracking"}) EXPECT_TRUE(manifest["stages"].contains(stage)) << stage;
+  EXPECT_FALSE(manifest["stages"].contains("export"));
+  EXPECT_FALSE(fs::exists(work / "animation.glb"));
+  EXPECT_NO_THROW(io::read_npz(work / "tracking" / "tracking.npz"));
+  for (const auto& entry : fs::recursive_directory_iterator(work)) {
+    EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos) << "left behind: " << entry.path();
+  }
 }
 
 TEST(Cli, LandmarksOnAPhotoAndAVideoMarkFramesWithoutAPerson) {

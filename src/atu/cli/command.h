@@ -7,6 +7,10 @@
 #include <functional>
 #include <vector>
 
+namespace atu::fit {
+struct TrackerOptions;
+}
+
 namespace atu::cli {
 
 struct Command {
@@ -28,6 +32,10 @@ void add_video_commands(CLI::App& app, Commands& commands);
 void add_prior_commands(CLI::App& app, Commands& commands);
 void add_register_command(CLI::App& app, Commands& commands);
 void add_track_commands(CLI::App& app, Commands& commands);  // after add_bench_commands
+void add_animate_command(CLI::App& app, Commands& commands);
+
+// The tracker's options every command that tracks exposes (track_command.cpp).
+void add_tracker_options(CLI::App* sub, fit::TrackerOptions& options);
 
 // Prints JSON to stdout, or writes it atomically when path is not empty.
 void emit_json(const std::string& text, const std::string& path);

@@ -51,6 +51,7 @@ int main(int argc, char** argv) {
   cli::add_landmarks_commands(app, commands);
   cli::add_bench_commands(app, commands);
   cli::add_track_commands(app, commands);
+  cli::add_animate_command(app, commands);
   cli::add_demo_command(app, commands);
 
   try {

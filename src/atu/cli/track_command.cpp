@@ -20,7 +20,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// The tracker's options every command that tracks exposes.
+}  // namespace
+
 void add_tracker_options(CLI::App* sub, fit::TrackerOptions& t) {
   sub->add_option("--iterations", t.iterations, "Adam iterations (the paper: up to 4000)")->check(CLI::Range(1, 100000))->capture_default_str();
   sub->add_option("--batch", t.batch, "Consecutive frames per step")->check(CLI::Range(1, 256))->capture_default_str();
@@ -38,8 +39,6 @@ void add_tracker_options(CLI::App* sub, fit::TrackerOptions& t) {
   sub->add_option("--converge-window", t.converge_window, "Stop when a window's mean loss improves < 0.1% (0: never)")->capture_default_str();
   sub->add_option("--seed", t.seed, "Random seed")->capture_default_str();
 }
-
-}  // namespace
 
 void add_track_commands(CLI::App& app, Commands& commands) {
   struct Options {

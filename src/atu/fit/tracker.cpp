@@ -19,10 +19,6 @@ constexpr const char* kStage = "tracking";
 const char* const kTerms[] = {"joints", "silhouette", "features", "temporal", "bending", "pose_prior", "arap", "offsets", "limits"};
 constexpr int kTermCount = 9;
 
-torch::Tensor tensor_of(const MatX3f& m) {
-  return torch::from_blob(const_cast<float*>(m.data()), {m.rows(), 3}, torch::kFloat32).clone();
-}
-
 torch::Tensor faces_of(const MatX3i& f) {
   return torch::from_blob(const_cast<int*>(f.data()), {f.rows(), 3}, torch::kInt32).to(torch::kInt64);
 }
@@ -209,7 +205,14 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
     archive.write("log", log);
     const std::filesystem::path tmp = o.checkpoint.string() + ".tmp";
     std::filesystem::create_directories(o.checkpoint.parent_path().empty() ? "." : o.checkpoint.parent_path());
-    archive.save_to(tmp.string());
+    try {
+      archive.save_to(tmp.string());
+    } catch (const std::exception& e) {  // c10::Error on a full disk or a read-only folder
+      std::error_code ec;
+      std::filesystem::remove(tmp, ec);
+      fail(ErrorCode::kIo, kStage, o.checkpoint.string(), "cannot write the checkpoint (disk full?): {}",
+           std::string(e.what()).substr(0, 200));
+    }
     std::filesystem::rename(tmp, o.checkpoint);
   };
 

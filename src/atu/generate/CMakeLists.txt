@@ -1,5 +1,5 @@
 atu_layer(generate
-  SOURCES command_generator.cpp mocap_reference.cpp prompt.cpp video_generator.cpp
+  SOURCES builtin_clips.cpp command_generator.cpp mocap_reference.cpp prompt.cpp video_generator.cpp
   DEPS atu_body atu_render atu_io
   TORCH)
 

@@ -5,6 +5,7 @@
 #include "atu/core/atomic_file.h"
 #include "atu/core/error.h"
 #include "atu/core/testing.h"
+#include "atu/generate/builtin_clips.h"
 #include "atu/generate/command_generator.h"
 #include "atu/generate/video_generator.h"
 #include "atu/io/image_io.h"
@@ -126,6 +127,21 @@ TEST(CommandGenerator, ReportsUnreachableFailingSilentAndSlowCommands) {
   EXPECT_EQ(error_of([&] { run("sleep 20 # {out}", 0.3); }, "timeout"), ErrorCode::kNoResult);
   EXPECT_EQ(error_of([&] { run("echo not a video > {out}"); }), ErrorCode::kBadFormat);
   EXPECT_FALSE(fs::exists(dir / "video.mp4"));
+}
+
+TEST(BuiltinClips, PromptKeywordsPickAClipAndEveryClipIsOnDisk) {
+  std::string reason;
+  EXPECT_EQ(clip_for_prompt("Shadow-boxing: jabs and a KICK", &reason).name, "boxing");
+  EXPECT_NE(reason.find("jabs"), std::string::npos);
+  EXPECT_EQ(clip_for_prompt("jumping over a puddle").name, "jump");
+  EXPECT_EQ(clip_for_prompt("dancing K-pop", &reason).name, "walk");
+  EXPECT_NE(reason.find("no built-in clip matches"), std::string::npos);
+  EXPECT_EQ(builtin_clip("boxing").file, "Boxing_Toes.bvh");
+  EXPECT_EQ(error_of([] { builtin_clip("salsa"); }, "walk, jump, boxing"), ErrorCode::kNotFound);
+  for (const BuiltinClip& c : builtin_clips()) {
+    const fs::path path = testing::assimp_models_dir() / "BVH" / c.file;
+    ATU_REQUIRE_FILE(path);
+  }
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <sstream>
 
 #include "atu/core/atomic_file.h"
 #include "atu/core/error.h"
@@ -116,14 +117,14 @@ std::vector<float> frame_times(int frames, double fps) {
   return times;
 }
 
+// Serialised in memory, then written atomically (write_file_atomic reports a full disk).
 void save(const tinygltf::Model& m, const std::filesystem::path& path) {
-  AtomicOutput out(path, kStage);
+  std::ostringstream bytes;
   tinygltf::TinyGLTF writer;
-  // embedImages, embedBuffers, prettyPrint, writeBinary
-  if (!writer.WriteGltfSceneToFile(&m, out.temp_path().string(), true, true, false, true)) {
-    fail(ErrorCode::kIo, kStage, path.string(), "tinygltf could not write the file (disk full or not writable?)");
+  if (!writer.WriteGltfSceneToStream(&m, bytes, false, true)) {  // prettyPrint, writeBinary
+    fail(ErrorCode::kInternal, kStage, path.string(), "tinygltf could not serialise the model");
   }
-  out.commit();
+  write_file_atomic(path, bytes.str(), kStage);
 }
 
 Eigen::Matrix4f trs(const Eigen::Vector3f& t, const Eigen::Quaternionf& r, float s) {

@@ -82,6 +82,7 @@ void write_tracking(const std::filesystem::path& dir, const InputMesh& input, co
   npz["betas"] = io::make_array(shape_of(r.betas), floats(r.betas));
   npz["scale"] = io::make_array({}, std::vector<double>{r.scale});
   npz["body_joints"] = io::make_array(shape_of(r.body_joints), floats(r.body_joints));
+  npz["mesh_vertices"] = io::make_array(shape_of(r.mesh_vertices), floats(r.mesh_vertices));
   npz["fps"] = io::make_array({}, std::vector<double>{tracked.fps});
   npz["model"] = io::make_text(model.data().name);
   npz["joint_names"] = io::make_text_lines(model.data().joint_names);
