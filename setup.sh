@@ -80,6 +80,19 @@ SUMS
   touch "$pose_dir/.complete"
 fi
 
+# glTF checkers for the export tests (three.js's loader, the Khronos glTF-Validator), pinned.
+# Tests that need them skip without; a machine without the npm registry still builds atu.
+gltf_check_dir="$data_dir/node/gltf-check-1"
+if [ ! -f "$gltf_check_dir/.complete" ]; then
+  echo "setup.sh: fetching three@0.160.0 and gltf-validator@2.0.0-dev.3.10 (glTF checks) into $gltf_check_dir"
+  if npm install --prefix "$gltf_check_dir" --no-save --no-audit --no-fund --ignore-scripts --loglevel=error \
+      three@0.160.0 gltf-validator@2.0.0-dev.3.10 >/dev/null; then
+    touch "$gltf_check_dir/.complete"
+  else
+    echo "setup.sh: warning: could not fetch the glTF checkers; their tests will skip" >&2
+  fi
+fi
+
 if [ "$build" -eq 1 ]; then
   cmake --preset release >/dev/null
   cmake --build --preset release

@@ -178,29 +178,6 @@ TEST(Cli, BodyInfoAndExport) {
   EXPECT_FALSE(fs::exists(dir / "m.npz"));
 }
 
-bool have_pipeline_models() {
-  return fs::exists(std::string(std::getenv("HOME") ? std::getenv("HOME") : "") +
-                    "/.local/share/atu/models/mediapipe-pose-0.5.1675469404/pose_landmark_full.tflite") ||
-         std::getenv("ATU_DATA_DIR") != nullptr;
-}
-
-// Small sizes and few iterations: the whole pipeline in seconds.
-const char* kQuick = " --width 192 --height 320 --duration 0.4 --work-width 96 --work-height 160 --views 8";
-
-TEST(Cli, DemoRunsTheWholePipelineAndPrintsTheTrackingError) {
-  const auto dir = testing::fresh_temp_dir("cli_demo");
-  const CommandResult r = run_atu("demo -o " + (dir / "out").string() + kQuick + " --iterations 20", dir);
-  if (r.status != 0 && r.err.find("setup.sh") != std::string::npos) GTEST_SKIP() << "BlazePose models not installed";
-  ASSERT_EQ(r.status, 0) << r.err;
-  EXPECT_NE(r.out.find("MPJPE"), std::string::npos) << r.out;
-  for (const char* f : {"first_frame.png", "prompt.txt", "animation.glb", "animation_skinned.glb", "motion.npz", "motion.bvh",
-                        "preview.mp4", "evaluation.json", "summary.json"}) {
-    EXPECT_TRUE(fs::exists(dir / "out" / f)) << f;
-  }
-  EXPECT_EQ(io::read_image(dir / "out" / "first_frame.png").width, 192);
-  EXPECT_NE(read_file(dir / "out" / "prompt.txt", "test").find("boxing"), std::string::npos);
-}
-
 // Runs a shell command line; stdout and stderr as run_atu.
 CommandResult run_shell(const std::string& line, const fs::path& dir) {
   const fs::path out = dir / "stdout.txt", err = dir / "stderr.txt";
@@ -210,6 +187,99 @@ CommandResult run_shell(const std::string& line, const fs::path& dir) {
   r.out = read_file(out, "test");
   r.err = read_file(err, "test");
   return r;
+}
+
+bool have_pipeline_models() {
+  return fs::exists(std::string(std::getenv("HOME") ? std::getenv("HOME") : "") +
+                    "/.local/share/atu/models/mediapipe-pose-0.5.1675469404/pose_landmark_full.tflite") ||
+         std::getenv("ATU_DATA_DIR") != nullptr;
+}
+
+// Small sizes and few iterations: the whole pipeline in seconds.
+const char* kQuick = " --width 192 --height 320 --duration 0.4 --work-width 96 --work-height 160 --views 8";
+
+// One quick demo run per test process (the tests below read its outputs).
+struct DemoRun {
+  fs::path dir;
+  CommandResult result;
+};
+const DemoRun& quick_demo() {
+  static const DemoRun run = [] {
+    DemoRun r;
+    r.dir = testing::fresh_temp_dir("cli_demo");
+    r.result = run_atu("demo -o " + (r.dir / "out").string() + kQuick + " --iterations 20", r.dir);
+    return r;
+  }();
+  return run;
+}
+
+fs::path gltf_check_modules() {
+  const char* data = std::getenv("ATU_DATA_DIR");
+  const char* home = std::getenv("HOME");
+  const fs::path root = data && *data ? fs::path(data) : fs::path(home ? home : "") / ".local" / "share" / "atu";
+  return root / "node" / "gltf-check-1" / "node_modules";
+}
+
+TEST(Cli, DemoRunsTheWholePipelineAndPrintsTheTrackingError) {
+  const DemoRun& demo = quick_demo();
+  const CommandResult& r = demo.result;
+  if (r.status != 0 && r.err.find("setup.sh") != std::string::npos) GTEST_SKIP() << "BlazePose models not installed";
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("MPJPE"), std::string::npos) << r.out;
+  for (const char* f : {"first_frame.png", "prompt.txt", "animation.glb", "animation_skinned.glb", "motion.npz", "motion.bvh",
+                        "preview.mp4", "evaluation.json", "summary.json"}) {
+    EXPECT_TRUE(fs::exists(demo.dir / "out" / f)) << f;
+  }
+  EXPECT_EQ(io::read_image(demo.dir / "out" / "first_frame.png").width, 192);
+  EXPECT_NE(read_file(demo.dir / "out" / "prompt.txt", "test").find("boxing"), std::string::npos);
+}
+
+TEST(Cli, ExportsLoadInThreeJsAndPassTheKhronosValidator) {
+  if (!fs::exists(gltf_check_modules() / "three") || std::system("command -v node >/dev/null 2>&1") != 0) {
+    GTEST_SKIP() << "node or the glTF checkers (setup.sh) are not installed";
+  }
+  const DemoRun& demo = quick_demo();
+  if (demo.result.status != 0) GTEST_SKIP() << "the demo did not run: " << demo.result.err;
+  const fs::path script = fs::path(ATU_SOURCE_DIR) / "tools" / "check_gltf.mjs";
+  for (const char* file : {"animation.glb", "animation_skinned.glb"}) {
+    const CommandResult r = run_shell("node " + script.string() + " " + gltf_check_modules().string() + " " +
+                                          (demo.dir / "out" / file).string(), demo.dir);
+    ASSERT_EQ(r.status, 0) << file << ": " << r.out << r.err;
+    const nlohmann::json j = nlohmann::json::parse(r.out);
+    EXPECT_EQ(j["validatorErrors"], 0) << file << ": " << r.out;
+    EXPECT_EQ(j["validatorWarnings"], 0) << file << ": " << r.out;
+    EXPECT_EQ(j["animations"], 1) << file;
+    EXPECT_NEAR(j["duration"].get<double>(), 11 / 30.0, 1e-4) << file;  // 12 frames at 30 fps
+    EXPECT_EQ(j["vertices"], 14788) << file;
+    if (std::string(file) == "animation.glb") {
+      EXPECT_EQ(j["morphTargets"], 12);
+    } else {
+      EXPECT_TRUE(j["skinned"].get<bool>());
+      EXPECT_EQ(j["tracks"], 26);  // body translation and rotation, 24 joint rotations
+    }
+  }
+}
+
+TEST(Cli, ExportsImportInHeadlessBlender) {
+  if (std::system("command -v blender >/dev/null 2>&1") != 0) GTEST_SKIP() << "blender is not installed";
+  const DemoRun& demo = quick_demo();
+  if (demo.result.status != 0) GTEST_SKIP() << "the demo did not run: " << demo.result.err;
+  const fs::path script = fs::path(ATU_SOURCE_DIR) / "tools" / "blender_import_check.py";
+  for (const char* file : {"animation.glb", "animation_skinned.glb"}) {
+    const CommandResult r = run_shell("blender -b --factory-startup --python " + script.string() + " -- " +
+                                          (demo.dir / "out" / file).string(), demo.dir);
+    ASSERT_EQ(r.status, 0) << file << ": " << r.err;
+    const size_t at = r.out.find("ATU_BLENDER ");
+    ASSERT_NE(at, std::string::npos) << r.out;
+    const nlohmann::json j = nlohmann::json::parse(r.out.substr(at + 12, r.out.find('\n', at) - at - 12));
+    EXPECT_EQ(j["vertices"], 14788) << file;
+    EXPECT_GE(j["actions"], 1) << file;
+    if (std::string(file) == "animation.glb") {
+      EXPECT_GE(j["shape_keys"], 12);
+    } else {
+      EXPECT_EQ(j["bones"], 24);
+    }
+  }
 }
 
 std::vector<float> npz_values(const fs::path& path, const std::string& key) {

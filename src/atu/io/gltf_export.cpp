@@ -298,8 +298,9 @@ void write_skinned_animation_glb(const std::filesystem::path& path, const Skinne
   for (Eigen::Index v = 0; v < a.joints.rows(); ++v) {
     const float sum = a.weights.row(v).sum();
     for (int i = 0; i < 4; ++i) {
-      joints[4 * v + i] = static_cast<uint16_t>(a.joints(v, i));
       weights[4 * v + i] = sum > 0 ? a.weights(v, i) / sum : (i == 0 ? 1.0f : 0.0f);
+      // The validator asks unused slots to name joint 0.
+      joints[4 * v + i] = weights[4 * v + i] > 0 ? static_cast<uint16_t>(a.joints(v, i)) : 0;
     }
   }
   const int joint_view = add_view(m, joints.data(), joints.size() * sizeof(uint16_t), TINYGLTF_TARGET_ARRAY_BUFFER);
