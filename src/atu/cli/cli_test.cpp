@@ -293,10 +293,7 @@ TEST(Cli, AnimateKilledDuringTrackingResumesToTheSameResult) {
   ASSERT_EQ(run_atu("body export --model default -o " + mesh, dir).status, 0);
   const std::string args = "animate " + mesh + " --prompt boxing" + kQuick +
                            " --iterations 120 --checkpoint-every 10 --converge-window 0 --no-preview --no-skinned -o ";
-  const CommandResult whole = run_atu(args + (dir / "whole").string(), dir);
-  ASSERT_EQ(whole.status, 0) << whole.err;
-
-  // The same command, killed (SIGKILL: no chance to clean up) once tracking has a checkpoint.
+  // Killed with SIGKILL (no chance to clean up) once tracking has a checkpoint.
   const fs::path work = dir / "killed";
   FILE* shell = popen((std::string(ATU_EXECUTABLE) + " " + args + work.string() + " >/dev/null 2>&1 & echo $!").c_str(), "r");
   ASSERT_NE(shell, nullptr);
@@ -316,18 +313,26 @@ TEST(Cli, AnimateKilledDuringTrackingResumesToTheSameResult) {
   EXPECT_TRUE(manifest["stages"].contains("video"));
   EXPECT_FALSE(manifest["stages"].contains("tracking"));
 
+  // The same command resumes from the checkpoint...
   const CommandResult resumed = run_atu(args + work.string(), dir);
   ASSERT_EQ(resumed.status, 0) << resumed.err;
   EXPECT_NE(resumed.out.find("resumed at"), std::string::npos) << resumed.out;
+  EXPECT_EQ(resumed.out.find("video          ran"), std::string::npos) << "earlier stages must be skipped: " << resumed.out;
+  fs::copy_file(work / "tracking" / "tracking.npz", dir / "resumed.npz");
+  fs::copy_file(work / "motion.npz", dir / "resumed_motion.npz");
+  // ...and ends where an uninterrupted tracking of the same video ends.
+  const CommandResult fresh = run_atu(args + work.string() + " --from tracking", dir);
+  ASSERT_EQ(fresh.status, 0) << fresh.err;
+  EXPECT_EQ(fresh.out.find("resumed at"), std::string::npos) << fresh.out;
   for (const char* key : {"pose", "translation", "mesh_vertices"}) {
-    const std::vector<float> a = npz_values(dir / "whole" / "tracking" / "tracking.npz", key);
+    const std::vector<float> a = npz_values(dir / "resumed.npz", key);
     const std::vector<float> b = npz_values(work / "tracking" / "tracking.npz", key);
     ASSERT_EQ(a.size(), b.size()) << key;
     float worst = 0;
     for (size_t i = 0; i < a.size(); ++i) worst = std::max(worst, std::abs(a[i] - b[i]));
     EXPECT_LT(worst, 1e-5f) << key;
   }
-  EXPECT_EQ(io::read_npz(dir / "whole" / "motion.npz").at("poses").values<float>(),
+  EXPECT_EQ(io::read_npz(dir / "resumed_motion.npz").at("poses").values<float>(),
             io::read_npz(work / "motion.npz").at("poses").values<float>());
 }
 

@@ -349,6 +349,9 @@ VideoWriter::VideoWriter(const fs::path& path, int width, int height, double fps
   m.codec->gop_size = 30;
   m.codec->thread_count = 0;
   if (codec_id == AV_CODEC_ID_H264) {
+    // One encoder thread: x264's threaded encode gave different bytes for the same frames
+    // when the machine was busy, and atu's videos (references, previews) must be reproducible.
+    m.codec->thread_count = 1;
     av_opt_set(m.codec->priv_data, "crf", std::to_string(crf).c_str(), 0);
     av_opt_set(m.codec->priv_data, "preset", "fast", 0);
   } else if (codec_id == AV_CODEC_ID_VP9) {

@@ -241,6 +241,7 @@ AnimateResult animate(const AnimateOptions& o) {
       generated = generator.generate(request, video_path);
       generated.provenance["clip"] = reason;
     }
+    generated.provenance["first_frame_difference"] = generated.first_frame_difference;
     generated.provenance["frames"] = generated.frames;
     generated.provenance["fps"] = generated.fps;
     generated.provenance["size"] = {generated.width, generated.height};
