@@ -220,6 +220,15 @@ fs::path gltf_check_modules() {
   return root / "node" / "gltf-check-1" / "node_modules";
 }
 
+TEST(Cli, PromptPrintsTheFullPromptAndRefusesAnEmptyAction) {
+  const auto dir = testing::fresh_temp_dir("cli_prompt");
+  const CommandResult r = run_atu("prompt 'dancing K-pop'", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("dancing K-pop"), std::string::npos) << r.out;
+  EXPECT_GT(r.out.size(), 100u) << "the template, not only the action";
+  EXPECT_NE(run_atu("prompt '  '", dir).status, 0);
+}
+
 TEST(Cli, DemoRunsTheWholePipelineAndPrintsTheTrackingError) {
   const DemoRun& demo = quick_demo();
   const CommandResult& r = demo.result;

@@ -1,6 +1,7 @@
 // `atu generate`: a video of the input performing a motion, from a video backend. Today the
 // `mocap` reference backend (a body model playing a motion-capture clip, with ground truth).
 #include <cmath>
+#include <cstdio>
 
 #include "atu/body/body_model.h"
 #include "atu/body/model_spec.h"
@@ -35,6 +36,15 @@ float camera_azimuth(const std::string& name) {
 }  // namespace
 
 void add_generate_command(CLI::App& app, Commands& commands) {
+  {
+    auto action = std::make_shared<std::string>();
+    CLI::App* prompt = app.add_subcommand(
+        "prompt", "Print the full prompt for a video model: the action inside the paper's template (what atu animate "
+                  "writes to prompt.txt)");
+    prompt->add_option("action", *action, "The action, e.g. \"dancing K-pop\"")->required();
+    commands.push_back({prompt, [action] { std::printf("%s\n", generate::full_prompt(*action).c_str()); }});
+  }
+
   struct Options {
     std::string backend = "mocap", mesh = "default", motion, output, gt, prompt = "performing the motion",
                 camera = "front", conditioning;
