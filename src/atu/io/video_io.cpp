@@ -263,7 +263,10 @@ struct VideoWriter::Impl {
   AVPacket* packet = nullptr;
   int width = 0, height = 0;                  // input size
   int encoded_width = 0, encoded_height = 0;  // padded to even where the codec needs it
-  std::vector<uint8_t> padded;                // RGB at the encoded size
+  // RGB at the encoded size, 64-byte aligned: swscale's SIMD paths depend on the source's
+  // alignment, and a heap-dependent alignment made the same frames encode differently.
+  std::vector<uint8_t> padded_storage;
+  uint8_t* padded = nullptr;
   int64_t next_pts = 0;
   bool io_open = false;
   bool closed = false;
@@ -386,9 +389,10 @@ VideoWriter::VideoWriter(const fs::path& path, int width, int height, double fps
   m.check(av_frame_get_buffer(m.frame, 0), "allocating a frame");
   m.packet = av_packet_alloc();
   m.sws = sws_getContext(m.encoded_width, m.encoded_height, AV_PIX_FMT_RGB24, m.encoded_width, m.encoded_height,
-                         pixel_format, SWS_BILINEAR, nullptr, nullptr, nullptr);
+                         pixel_format, SWS_BILINEAR | SWS_ACCURATE_RND | SWS_BITEXACT, nullptr, nullptr, nullptr);
   if (!m.sws) fail(ErrorCode::kUnsupported, kWriteStage, m.path, "cannot convert RGB to the encoder's pixel format");
-  m.padded.resize(static_cast<size_t>(m.encoded_width) * m.encoded_height * 3);
+  m.padded_storage.resize(static_cast<size_t>(m.encoded_width) * m.encoded_height * 3 + 64);
+  m.padded = m.padded_storage.data() + (64 - reinterpret_cast<uintptr_t>(m.padded_storage.data()) % 64) % 64;
 }
 
 VideoWriter::~VideoWriter() = default;
@@ -405,12 +409,12 @@ void VideoWriter::write(const Image& rgb) {
   const int ew = m.encoded_width;
   for (int y = 0; y < m.encoded_height; ++y) {
     const uint8_t* src = rgb.at(0, std::min(y, m.height - 1));
-    uint8_t* dst = m.padded.data() + static_cast<size_t>(y) * ew * 3;
+    uint8_t* dst = m.padded + static_cast<size_t>(y) * ew * 3;
     std::memcpy(dst, src, static_cast<size_t>(m.width) * 3);
     for (int x = m.width; x < ew; ++x) std::memcpy(dst + x * 3, src + (m.width - 1) * 3, 3);
   }
   m.check(av_frame_make_writable(m.frame), "preparing a frame");
-  const uint8_t* src[4] = {m.padded.data(), nullptr, nullptr, nullptr};
+  const uint8_t* src[4] = {m.padded, nullptr, nullptr, nullptr};
   const int src_stride[4] = {3 * ew, 0, 0, 0};
   sws_scale(m.sws, src, src_stride, 0, m.encoded_height, m.frame->data, m.frame->linesize);
   m.frame->pts = m.next_pts++;

@@ -30,6 +30,17 @@ TEST(Shade, GreySphereOnWhite) {
   EXPECT_GE(partial, 2);
 }
 
+// The same mesh and camera give the same pixels every time, however the threads are scheduled.
+TEST(Shade, RepeatedRendersAreIdentical) {
+  const geometry::TriangleMesh sphere = geometry::make_uv_sphere({0, 0, 0}, 0.5f, 64, 96);
+  const Camera cam = orbit_camera(0, 0, 2.5f, 40, 192, 320);
+  const Image first = render_shaded(sphere.vertices, sphere.faces, cam);
+  for (int repeat = 0; repeat < 30; ++repeat) {
+    const Image again = render_shaded(sphere.vertices, sphere.faces, cam);
+    ASSERT_EQ(again.pixels, first.pixels) << "repeat " << repeat;
+  }
+}
+
 TEST(Shade, InsideOutMeshShadesLikeTheOriginal) {
   const geometry::TriangleMesh sphere = geometry::make_uv_sphere({0, 0, 0}, 0.5f, 16, 24);
   MatX3i flipped = sphere.faces;
