@@ -64,7 +64,7 @@ BodyOutput pose_motion(const BodyModel& model, const BodyMotion& motion, int beg
                        motion.translation.slice(0, begin, end).to(opt));
 }
 
-void save_motion_npz(const std::filesystem::path& path, const BodyMotion& motion, const BodyModel& model) {
+io::NpzArchive motion_npz(const BodyMotion& motion, const BodyModel& model) {
   io::NpzArchive npz;
   npz["pose"] = tensor_array(motion.pose);
   npz["global_rotation"] = tensor_array(motion.global_rotation);
@@ -84,7 +84,11 @@ void save_motion_npz(const std::filesystem::path& path, const BodyMotion& motion
   npz["joint_names"] = io::make_text_lines(motion.joint_names);
   npz["model"] = io::make_text(motion.model);
   npz["source"] = io::make_text(motion.source);
-  io::write_npz(path, npz);
+  return npz;
+}
+
+void save_motion_npz(const std::filesystem::path& path, const BodyMotion& motion, const BodyModel& model) {
+  io::write_npz(path, motion_npz(motion, model));
 }
 
 BodyMotion load_motion_npz(const std::filesystem::path& path) {

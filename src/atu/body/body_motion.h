@@ -14,6 +14,7 @@
 #include <torch/torch.h>
 
 #include "atu/body/body_model.h"
+#include "atu/io/npy.h"
 
 namespace atu::body {
 
@@ -35,7 +36,9 @@ struct BodyMotion {
 // Posed vertices and joints of frames [begin, end) (all when end < 0), batched.
 BodyOutput pose_motion(const BodyModel& model, const BodyMotion& motion, int begin = 0, int end = -1);
 
-// Writes the layout above, smpl_joints computed with `model`. Atomic, deterministic.
+// The layout above as arrays, smpl_joints computed with `model` (for callers adding keys).
+io::NpzArchive motion_npz(const BodyMotion& motion, const BodyModel& model);
+// Writes motion_npz. Atomic, deterministic.
 void save_motion_npz(const std::filesystem::path& path, const BodyMotion& motion, const BodyModel& model);
 // Throws atu::Error naming the file and key for missing keys, bad shapes, non-finite values.
 BodyMotion load_motion_npz(const std::filesystem::path& path);

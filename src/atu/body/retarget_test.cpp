@@ -161,7 +161,9 @@ TEST(Retarget, CmuMotionsInvertNoFacesAtElbowsAndKnees) {
       // Linear blend skinning folds a few faces in the crease of a knee bent past ~110
       // degrees or an elbow past ~125; the bound keeps that from growing unnoticed.
       // Boxing_Toes (not CMU) crouches with knees at 157 degrees, past what LBS can fold.
-      if (std::string(name) != "Boxing_Toes.bvh") EXPECT_LE(worst, data->name == "default" ? 8 : 2) << name << " on " << data->name;
+      if (std::string(name) != "Boxing_Toes.bvh") {
+        EXPECT_LE(worst, data->name == "default" ? 8 : 2) << name << " on " << data->name;
+      }
     }
   }
 }

@@ -231,11 +231,10 @@ nlohmann::json export_animation(const fs::path& dir, const InputMesh& input, con
   {
     const body::BodyMotion body_motion = body_motion_of(motion, model, "atu tracking of " + input.path.filename().string());
     const fs::path npz_path = dir / "motion.npz";
-    body::save_motion_npz(npz_path, body_motion, model);
+    io::NpzArchive npz = body::motion_npz(body_motion, model);
     if (has_smpl_skeleton(model.data())) {
       // AMASS: the root orientation turns about the pelvis, trans places it:
       //   R_t (Rot(theta_0)(x - j0) + j0) + T_t/s = R_root (x - j0) + j0 + trans.
-      io::NpzArchive npz = io::read_npz(npz_path);
       const torch::Tensor j0 = model.rest(motion.betas.view({1, -1})).joints[0][0];  // (3)
       const torch::Tensor root =
           torch::matmul(body_motion.global_rotation, body::axis_angle_to_matrix(body_motion.pose.select(1, 0)));
@@ -247,8 +246,8 @@ nlohmann::json export_animation(const fs::path& dir, const InputMesh& input, con
       npz["trans"] = io::make_array({T, 3}, floats(trans));
       npz["mocap_framerate"] = io::make_array({}, std::vector<double>{motion.fps});
       npz["gender"] = io::make_text("neutral");
-      io::write_npz(npz_path, npz);
     }
+    io::write_npz(npz_path, npz);
     files["motion.npz"] = {{"amass_keys", has_smpl_skeleton(model.data())}};
     io::write_bvh(dir / "motion.bvh", body::motion_to_bvh(body_motion, model.data()));
     files["motion.bvh"] = nlohmann::json::object();
