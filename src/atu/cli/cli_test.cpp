@@ -6,6 +6,7 @@
 #include <fstream>
 #include <signal.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <thread>
@@ -302,20 +303,33 @@ TEST(Cli, AnimateKilledDuringTrackingResumesToTheSameResult) {
   ASSERT_EQ(run_atu("body export --model default -o " + mesh, dir).status, 0);
   const std::string args = "animate " + mesh + " --prompt boxing" + kQuick +
                            " --iterations 120 --checkpoint-every 10 --converge-window 0 --no-preview --no-skinned -o ";
-  // Killed with SIGKILL (no chance to clean up) once tracking has a checkpoint.
+  // Killed with SIGKILL (no chance to clean up) once tracking has a checkpoint. The wait has
+  // no tight deadline: under CI load the stages before tracking take minutes; it ends early
+  // when the process exits on its own.
   const fs::path work = dir / "killed";
-  FILE* shell = popen((std::string(ATU_EXECUTABLE) + " " + args + work.string() + " >/dev/null 2>&1 & echo $!").c_str(), "r");
-  ASSERT_NE(shell, nullptr);
-  int pid = 0;
-  ASSERT_EQ(std::fscanf(shell, "%d", &pid), 1);
-  pclose(shell);
+  // Built before fork: the child of a threaded process may only call async-signal-safe functions.
+  const std::string command = "exec " + std::string(ATU_EXECUTABLE) + " " + args + work.string() + " >/dev/null 2>&1";
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    ::execl("/bin/sh", "sh", "-c", command.c_str(), static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
   bool checkpointed = false;
-  for (int i = 0; i < 1200 && !checkpointed; ++i) {
+  bool exited = false;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::minutes(15);
+  while (!checkpointed && !exited && std::chrono::steady_clock::now() < deadline) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
     checkpointed = fs::exists(work / "tracking" / "checkpoint.pt");
+    int status = 0;
+    exited = ::waitpid(pid, &status, WNOHANG) == pid;
   }
-  ::kill(pid, SIGKILL);
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  if (!exited) {
+    ::kill(pid, SIGKILL);
+    int status = 0;
+    ::waitpid(pid, &status, 0);
+  }
+  ASSERT_FALSE(exited && !checkpointed) << "atu animate exited before writing a checkpoint";
   ASSERT_TRUE(checkpointed) << "no checkpoint appeared";
   ASSERT_FALSE(fs::exists(work / "tracking" / "tracking.npz")) << "tracking finished before the kill: make it longer";
   const nlohmann::json manifest = nlohmann::json::parse(read_file(work / "manifest.json", "test"));
