@@ -24,6 +24,8 @@ void add_pipeline_options(CLI::App* sub, pipeline::AnimateOptions& o, std::strin
   sub->add_option("--height", o.height, "Height of I_0 and the generated video")->capture_default_str();
   sub->add_option("--work-width", o.tracking.width, "Tracking width")->capture_default_str();
   sub->add_option("--work-height", o.tracking.height, "Tracking height")->capture_default_str();
+  sub->add_option("--landmark-model", o.tracking.landmark_model, "BlazePose lite, full or heavy on the video")
+      ->capture_default_str();
   sub->add_option("--views", o.registration.views.views, "Renders of the mesh for registration's landmarks")
       ->check(CLI::Range(4, 64))->capture_default_str();
   sub->add_option("--motion", o.motion, "mocap backend: a built-in clip (walk, jump, boxing) or a .bvh; default: by the prompt's words");

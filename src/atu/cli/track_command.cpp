@@ -29,6 +29,8 @@ void add_tracker_options(CLI::App* sub, fit::TrackerOptions& t) {
   sub->add_option("--per-frame-lr", t.per_frame_learning_rate, "Learning rate of per-frame parameters and offsets")->capture_default_str();
   sub->add_option("--gm-sigma", t.gm_sigma, "Geman-McClure scale of the landmark term, image heights")->capture_default_str();
   sub->add_option("--joint-weight", t.joint_weight, "Weight of the landmark term")->capture_default_str();
+  sub->add_option("--world-weight", t.world_weight, "Weight of the 3D term on BlazePose's metric landmarks (0: off, as in the paper)")->capture_default_str();
+  sub->add_option("--world-sigma", t.world_sigma, "Geman-McClure scale of the 3D landmark term, body heights")->capture_default_str();
   sub->add_option("--silhouette-weight", t.silhouette_weight, "Weight of the silhouette term")->capture_default_str();
   sub->add_option("--temporal-weight", t.temporal_weight, "Weight of the temporal term")->capture_default_str();
   sub->add_option("--bending-weight", t.bending_weight, "Weight of the extreme-bending term")->capture_default_str();
@@ -61,6 +63,7 @@ void add_track_commands(CLI::App& app, Commands& commands) {
   sub->add_option("--width", o->stage.width, "Working width")->capture_default_str();
   sub->add_option("--height", o->stage.height, "Working height")->capture_default_str();
   sub->add_option("--max-frames", o->max_frames, "Track only the first frames");
+  sub->add_option("--landmark-model", o->stage.landmark_model, "BlazePose lite, full or heavy on the video")->capture_default_str();
   sub->add_flag("!--no-frames", o->frames, "Do not write frames/*.ply");
   sub->add_flag("--resume", o->stage.tracker.resume, "Continue from <output>/checkpoint.pt when it exists");
   sub->add_option("--checkpoint-every", o->stage.tracker.checkpoint_every, "Iterations between checkpoints")->capture_default_str();
@@ -78,7 +81,9 @@ void add_track_commands(CLI::App& app, Commands& commands) {
     if (!o->camera.empty()) o->stage.camera = pipeline::read_view(o->camera).camera;
     const io::Video video = io::read_video(o->video, o->max_frames);
     spdlog::info("video: {} frames at {} fps, {}x{}", video.frames.size(), video.fps, video.frames[0].width, video.frames[0].height);
-    vision::BlazePose pose;
+    vision::BlazePoseOptions pose_options;
+    pose_options.model = o->stage.landmark_model;
+    vision::BlazePose pose(pose_options);
     fs::create_directories(o->output);
     o->stage.tracker.checkpoint = fs::path(o->output) / "checkpoint.pt";
     const pipeline::TrackedVideo tracked =
@@ -102,13 +107,15 @@ void add_track_commands(CLI::App& app, Commands& commands) {
   tr->add_option("--sequences", b->sequences, "Sequence definition JSON (default: the built-in version 1 set)");
   tr->add_flag("--print-sequences", b->print_sequences, "Print the built-in sequence definition and exit");
   tr->add_option("--methods", b->bench.methods, "atu, per_frame, per_frame_smoothed, no_temporal, no_bending, no_pose_prior, "
-                 "opt_parameters")->capture_default_str();
+                 "no_world, opt_parameters")->capture_default_str();
   tr->add_option("--max-frames", b->bench.max_frames, "Cut every sequence to this many frames (quick runs)");
   tr->add_option("--width", b->bench.width, "Video and working width")->capture_default_str();
   tr->add_option("--height", b->bench.height, "Video and working height")->capture_default_str();
   tr->add_option("--shared", b->bench.shared_dir, "The shared data folder (default: $ATU_SHARED_DATA or ../shared/data)");
   tr->add_option("--prior", b->prior, "Pose prior .npz");
   tr->add_option("--json", b->json, "Also write the results as JSON");
+  tr->add_option("--landmark-model", b->bench.landmark_model, "BlazePose lite, full or heavy on the videos (registration: full)")
+      ->capture_default_str();
   add_tracker_options(tr, b->bench.tracker);
   commands.push_back({tr, [b] {
     if (b->print_sequences) {

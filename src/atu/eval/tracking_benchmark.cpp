@@ -117,9 +117,11 @@ fit::TrackerOptions method_options(const std::string& method, const fit::Tracker
     o.bending_weight = 0;
   } else if (method == "no_pose_prior") {
     o.pose_weight = 0;
+  } else if (method == "no_world") {
+    o.world_weight = 0;  // the paper's terms only
   } else {
     fail(ErrorCode::kBadValue, kStage, "", "unknown method '{}' (atu, per_frame, per_frame_smoothed, no_temporal, "
-         "no_bending, no_pose_prior, opt_parameters)", method);
+         "no_bending, no_pose_prior, no_world, opt_parameters)", method);
   }
   return o;
 }
@@ -221,6 +223,9 @@ TrackingBenchmarkResult run_tracking_benchmark(const std::vector<TrackingSequenc
     const std::filesystem::path clip = clip_path(seq.clip, options.debian_models_dir, options.shared_dir);
     if (!std::filesystem::exists(clip)) fail(ErrorCode::kNotFound, kStage, clip.string(), "sequence {}: clip not found", seq.name);
   }
+  vision::BlazePoseOptions video_pose_options;
+  video_pose_options.model = options.landmark_model;
+  vision::BlazePose video_pose(video_pose_options);
   for (const TrackingSequence& seq : sequences) {
     const body::BodyModel& model = *models[spec_of(seq)];
     const std::filesystem::path clip = clip_path(seq.clip, options.debian_models_dir, options.shared_dir);
@@ -262,7 +267,7 @@ TrackingBenchmarkResult run_tracking_benchmark(const std::vector<TrackingSequenc
     result.registration_seconds.push_back(watch.seconds());
     watch.reset();
     fit::ObservationReport report;
-    const fit::TrackingObservations obs = fit::make_tracking_observations(frames, seq.fps, ref.camera, pose, {}, &report);
+    const fit::TrackingObservations obs = fit::make_tracking_observations(frames, seq.fps, ref.camera, video_pose, {}, &report);
     result.observation_seconds.push_back(watch.seconds());
     result.frames_without_person.push_back(report.frames_without_person);
     const double to_metres = 1.0 / ref.normalization.scale;

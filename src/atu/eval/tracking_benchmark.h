@@ -6,8 +6,8 @@
 // Methods: "atu" (trajectory MLPs, every term), "per_frame" (SMPLify-style: the same data
 // terms on per-frame parameters, no temporal term), "per_frame_smoothed" (its output joints
 // and vertices through a Gaussian filter, sigma 2 frames), and the ablations
-// "no_temporal", "no_bending", "no_pose_prior", "opt_parameters" (per-frame parameters with
-// the temporal term).
+// "no_temporal", "no_bending", "no_pose_prior", "no_world" (without the 3D-landmark term atu
+// adds to the paper's), "opt_parameters" (per-frame parameters with the temporal term).
 #pragma once
 
 #include <filesystem>
@@ -42,6 +42,7 @@ struct TrackingBenchmarkOptions {
   int width = 384, height = 640;  // video and working size
   int max_frames = -1;            // testing: cut every sequence
   fit::TrackerOptions tracker;    // for "atu"; the others change it as their names say
+  std::string landmark_model = "heavy";  // BlazePose on the videos (as atu animate); registration uses the one passed
   const body::PosePrior* prior = nullptr;
   std::filesystem::path shared_dir;  // ../shared/data (for "shared:" clips and makehuman)
   std::filesystem::path debian_models_dir = "/usr/share/assimp/models";  // assimp-testmodels ("debian:" clips)

@@ -16,8 +16,10 @@ namespace atu::fit {
 namespace {
 
 constexpr const char* kStage = "tracking";
-const char* const kTerms[] = {"joints", "silhouette", "features", "temporal", "bending", "pose_prior", "arap", "offsets", "limits"};
-constexpr int kTermCount = 9;
+const char* const kTerms[] = {"joints",     "silhouette", "features", "temporal", "bending",
+                              "pose_prior", "arap",       "offsets",  "limits",   "world"};
+constexpr int kTermCount = 10;
+constexpr int64_t kLeftHip = 23, kRightHip = 24, kFirstBodyLandmark = 11;  // BlazePose indices
 
 torch::Tensor faces_of(const MatX3i& f) {
   return torch::from_blob(const_cast<int*>(f.data()), {f.rows(), 3}, torch::kInt32).to(torch::kInt64);
@@ -98,6 +100,10 @@ void check_inputs(const Binding& binding, const MatX3f& mesh_vertices,
     fail(ErrorCode::kBadValue, kStage, "", "silhouettes are {}x{} but the camera is {}x{}: aspect ratios differ",
          obs.silhouettes.size(2), obs.silhouettes.size(1), obs.camera.width, obs.camera.height);
   }
+  if (obs.world_landmarks.defined() && (obs.world_landmarks.sizes() != obs.landmarks.sizes() ||
+                                        !torch::isfinite(obs.world_landmarks).all().item<bool>())) {
+    fail(ErrorCode::kBadValue, kStage, "", "world landmarks must be finite and (T,33,3) like the landmarks");
+  }
   if (!torch::isfinite(obs.landmarks).all().item<bool>() || !torch::isfinite(obs.silhouettes).all().item<bool>()) {
     fail(ErrorCode::kBadValue, kStage, "", "observations hold NaN or Inf");
   }
@@ -154,6 +160,40 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
                  static_cast<int>(seen.sum().item<float>()));
   }
 
+  // Metric 3D landmarks: BlazePose's are in metres for a person of typical size, the body in
+  // the normalised frame; one scale, fitted on frame 0 (the registered body), brings them over.
+  // Face points are left out (BlazePose's head depth is poor and tilts the head back).
+  torch::Tensor observed_world, world_confidence;  // (T,33,3) normalised units, (T,33)
+  const torch::Tensor cam_rotation =  // (3,3) cam_from_world; Eigen is column-major
+      torch::from_blob(const_cast<float*>(obs.camera.cam_from_world_rotation.data()), {3, 3}, torch::kFloat32).t().clone();
+  if (o.world_weight > 0 && obs.world_landmarks.defined()) {
+    torch::NoGradGuard no_grad;
+    torch::Tensor body_points = torch::ones({1, 33});
+    body_points.slice(1, 0, kFirstBodyLandmark).zero_();
+    world_confidence = obs.landmarks.select(2, 2) * landmark_valid * body_points;
+    const Deformer::State s0 = deform(torch::zeros({1}, torch::kInt64), false);
+    const auto centred = [](const torch::Tensor& x) {
+      return x - 0.5 * (x.select(0, kLeftHip) + x.select(0, kRightHip)).unsqueeze(0);
+    };
+    const torch::Tensor model0 = centred(torch::matmul(model.blazepose_landmarks(s0.body)[0], cam_rotation.t()));
+    const torch::Tensor observed0 = centred(obs.world_landmarks[0]);
+    const torch::Tensor c0 = world_confidence[0].unsqueeze(1);
+    const double scale = ((model0 * observed0 * c0).sum() / (observed0.pow(2) * c0).sum().clamp_min(1e-12)).item<double>();
+    if (!(scale > 0) || world_confidence[0].sum().item<double>() < 4) {
+      spdlog::warn("tracking: the 3D landmarks of frame 0 do not match the body (scale {:.3g}); their term is off", scale);
+      world_confidence = torch::Tensor();
+    } else {
+      observed_world = obs.world_landmarks * scale;
+      // Unlike the 2D landmarks' bias, this one is not removed: it depends on the pose (an
+      // A-pose's arms come out 0.15 body heights towards the camera, hanging arms do not), and
+      // removing frame 0's made MPJPE worse (walk_default: 0.139 m against 0.099 m).
+      const double residual = ((observed0 * scale - model0).norm(2, 1) * world_confidence[0]).sum().item<double>() /
+                              world_confidence[0].sum().item<double>();
+      spdlog::info("tracking: 3D landmarks scaled by {:.3f} (metres to body units); frame 0 mean difference {:.3f} body heights",
+                   scale, residual);
+    }
+  }
+
   // Resume.
   int start = 0;
   double previous_window = -1, window_sum = 0;
@@ -164,6 +204,10 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
     torch::Tensor meta, log;
     archive.read("meta", meta);
     archive.read("log", log);
+    if (log.dim() != 2 || (log.size(0) > 0 && log.size(1) != kTermCount + 2)) {
+      fail(ErrorCode::kBadValue, kStage, o.checkpoint.string(), "the checkpoint was written by another version of atu (its "
+           "log has {} terms, this one {}): remove it or run without --resume", log.dim() == 2 ? log.size(1) - 2 : -1, kTermCount);
+    }
     if (meta.size(0) != 4 || meta[1].item<int64_t>() != T) {
       fail(ErrorCode::kBadValue, kStage, o.checkpoint.string(), "the checkpoint is for {} frames, the video has {}",
            meta.size(0) > 1 ? meta[1].item<int64_t>() : -1, T);
@@ -239,6 +283,13 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
       const torch::Tensor px = render::project_vertices(lm, {obs.camera}).pixels;
       terms[0] = o.joint_weight * geman_mcclure_landmarks(px, observed.slice(2, 0, 2), observed.select(2, 2) * landmark_valid,
                                                           obs.camera.height, o.gm_sigma);
+    }
+    if (observed_world.defined()) {
+      ScopedTimer timer(result.timings, "term world");
+      const torch::Tensor lm = torch::matmul(model.blazepose_landmarks(s.body), cam_rotation.t());
+      terms[9] = o.world_weight * geman_mcclure_centred_3d(lm, observed_world.index_select(0, frames),
+                                                           world_confidence.index_select(0, frames), kLeftHip, kRightHip,
+                                                           o.world_sigma);
     }
     {
       ScopedTimer timer(result.timings, "term silhouette");

@@ -6,6 +6,8 @@
 // offsets; fitted to a video's smoothed landmarks and silhouettes by Adam over batches of
 // consecutive frames:
 //   L = w_j L_j (Geman-McClure reprojection) + w_sil L_sil (BCE of soft silhouettes)
+//     + w_3d L_3d (Geman-McClure on hip-centred 3D landmarks vs BlazePose's metric ones, in
+//       camera axes, scaled to the body on frame 0; not in the paper)
 //     + w_phi L_phi (dense features, pluggable, off by default)
 //     + w_temp L_temp (first differences of T, R, theta and 3D joints within a batch)
 //     + w_bend L_ex.ben. + w_theta L_theta (prior latent norm, or |theta - theta_0|^2)
@@ -40,6 +42,9 @@ struct TrackingObservations {
   render::Camera camera;    // normalised frame, working width x height (384x640 by default)
   torch::Tensor landmarks;  // (T,33,3) float32: x, y in pixels of `camera`, confidence (0: not seen)
   torch::Tensor silhouettes;  // (T,h,w) float32 in [0,1], any h x w with the camera's aspect
+  // (T,33,3) float32: BlazePose's metric landmarks (metres, camera axes, centred between the
+  // hips); undefined when the source has none. Their confidence is `landmarks`'.
+  torch::Tensor world_landmarks;
   double fps = 30;
   int frames() const { return static_cast<int>(landmarks.size(0)); }
 };
@@ -56,6 +61,8 @@ struct TrackerOptions {
   double per_frame_learning_rate = 3e-3;  // for TrajectoryKind::kPerFrame and the offsets (1e-2 drifts)
   bool offsets = false;           // per-vertex offsets Delta_t with ARAP (the paper's; ARAP doubles a step's time)
   double joint_weight = 1.0;
+  double world_weight = 1.0;      // BlazePose's metric 3D landmarks (a depth cue the 2D term lacks); 0: off
+  double world_sigma = 0.1;       // Geman-McClure scale of that term, body heights
   double silhouette_weight = 1.0;
   double feature_weight = 0.0;
   double temporal_weight = 0.1;

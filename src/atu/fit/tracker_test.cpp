@@ -82,6 +82,10 @@ std::unique_ptr<Sequence> make_sequence() {
   const torch::Tensor lm = normalise(model.blazepose_landmarks(gt), s->norm);
   const torch::Tensor px = render::project_vertices(lm, {s->obs.camera}).pixels;
   s->obs.landmarks = torch::cat({px, torch::ones({T, 33, 1})}, 2).contiguous();
+  // BlazePose-like metric landmarks: camera axes, metres (a 1.7 m person), hip-centred.
+  const torch::Tensor cam_rotation = torch::from_blob(s->obs.camera.cam_from_world_rotation.data(), {3, 3}).t().clone();
+  const torch::Tensor lm_cam = torch::matmul(lm, cam_rotation.t()) * 1.7f;
+  s->obs.world_landmarks = (lm_cam - 0.5 * (lm_cam.select(1, 23) + lm_cam.select(1, 24)).unsqueeze(1)).contiguous();
   s->obs.silhouettes = torch::zeros({T, 80, 48});
   const render::Camera small = s->obs.camera.resized(48, 80);
   for (int t = 0; t < T; ++t) {
@@ -125,6 +129,27 @@ TEST(Tracker, LowersJointErrorFromTheRegistrationAndKeepsFrameZero) {
   EXPECT_EQ(r.log.size(), 15u);
   EXPECT_TRUE(r.timings.entries().count("term silhouette"));
   EXPECT_TRUE(torch::isfinite(r.mesh_vertices).all().item<bool>());
+}
+
+TEST(Tracker, MetricLandmarksResolveDepthThatTwoDimensionsLeaveOpen) {
+  auto s = make_sequence();
+  if (!s) GTEST_SKIP() << "assimp-testmodels not installed";
+  TrackerOptions o = quick_options();
+  const TrackingResult plain = track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, s->obs, nullptr, o);
+  o.world_weight = 1.0;
+  const TrackingResult metric = track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, s->obs, nullptr, o);
+  const double without = mpjpe(plain.body_joints, s->gt_joints), with = mpjpe(metric.body_joints, s->gt_joints);
+  std::printf("MPJPE (normalised units): 2D landmarks and silhouettes %.4f, with metric 3D landmarks %.4f\n", without, with);
+  EXPECT_LT(with, 0.8 * without);
+  EXPECT_GT(metric.log.back().terms[9].second, 0.0);
+  EXPECT_EQ(metric.log.back().terms[9].first, "world");
+  EXPECT_TRUE(metric.timings.entries().count("term world"));
+  // Refused when they do not fit the landmarks.
+  TrackingObservations bad = s->obs;
+  bad.world_landmarks = s->obs.world_landmarks.clone();
+  bad.world_landmarks[1][12][2] = std::nanf("");
+  o.iterations = 1;
+  EXPECT_THROW(track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, bad, nullptr, o), Error);
 }
 
 TEST(Tracker, ResumedRunEndsLikeAnUninterruptedOne) {

@@ -15,6 +15,18 @@ torch::Tensor geman_mcclure_landmarks(const torch::Tensor& projected, const torc
   return (rho * confidence).sum() / total;
 }
 
+torch::Tensor geman_mcclure_centred_3d(const torch::Tensor& model, const torch::Tensor& observed,
+                                       const torch::Tensor& confidence, int64_t left_hip, int64_t right_hip, double sigma) {
+  const auto centred = [&](const torch::Tensor& x) {
+    return x - 0.5 * (x.select(1, left_hip) + x.select(1, right_hip)).unsqueeze(1);
+  };
+  const torch::Tensor r2 = (centred(model) - centred(observed)).pow(2).sum(-1);
+  const torch::Tensor rho = r2 / (r2 + sigma * sigma);
+  const torch::Tensor total = confidence.sum();
+  if (total.item<double>() <= 0) return (model * 0).sum();
+  return (rho * confidence).sum() / total;
+}
+
 torch::Tensor silhouette_bce(const torch::Tensor& alpha, const torch::Tensor& target) {
   const torch::Tensor a = alpha.clamp(1e-4, 1 - 1e-4);
   return -(target * a.log() + (1 - target) * (1 - a).log()).mean();

@@ -2,11 +2,28 @@
 
 #include <gtest/gtest.h>
 
+#include <functional>
+
 #include "atu/body/rotation.h"
 #include "atu/geometry/primitives.h"
 
 namespace atu::fit {
 namespace {
+
+// Central differences of a scalar loss f at every element of p (float64, requires grad).
+void expect_gradient_matches_finite_differences(const std::function<torch::Tensor(const torch::Tensor&)>& f,
+                                                const torch::Tensor& p) {
+  f(p).backward();
+  const torch::Tensor analytic = p.grad().clone();
+  torch::NoGradGuard no_grad;
+  for (int64_t i = 0; i < p.numel(); ++i) {
+    torch::Tensor plus = p.detach().clone(), minus = p.detach().clone();
+    plus.view(-1)[i] += 1e-6;
+    minus.view(-1)[i] -= 1e-6;
+    const double numeric = (f(plus) - f(minus)).item<double>() / 2e-6;
+    EXPECT_NEAR(analytic.view(-1)[i].item<double>(), numeric, 1e-6 + 1e-4 * std::abs(numeric)) << i;
+  }
+}
 
 TEST(TrackingLosses, GemanMcClureIsRobustAndIgnoresUnseenPoints) {
   const torch::Tensor observed = torch::zeros({1, 3, 2});
@@ -30,16 +47,27 @@ TEST(TrackingLosses, GemanMcClureGradientMatchesFiniteDifferences) {
   torch::manual_seed(1);
   const torch::Tensor p = (torch::randn({2, 5, 2}, torch::kFloat64) * 20).requires_grad_(true);
   const torch::Tensor o = torch::randn({2, 5, 2}, torch::kFloat64) * 20, c = torch::rand({2, 5}, torch::kFloat64);
-  geman_mcclure_landmarks(p, o, c, 64, 0.15).backward();
-  const torch::Tensor analytic = p.grad().clone();
-  torch::NoGradGuard no_grad;
-  for (int i = 0; i < 20; ++i) {
-    torch::Tensor plus = p.detach().clone(), minus = p.detach().clone();
-    plus.view(-1)[i] += 1e-6;
-    minus.view(-1)[i] -= 1e-6;
-    const double numeric = (geman_mcclure_landmarks(plus, o, c, 64, 0.15) - geman_mcclure_landmarks(minus, o, c, 64, 0.15)).item<double>() / 2e-6;
-    EXPECT_NEAR(analytic.view(-1)[i].item<double>(), numeric, 1e-6 + 1e-4 * std::abs(numeric)) << i;
-  }
+  expect_gradient_matches_finite_differences([&](const torch::Tensor& x) { return geman_mcclure_landmarks(x, o, c, 64, 0.15); }, p);
+}
+
+TEST(TrackingLosses, CentredGemanMcClureIgnoresWhereTheHipsAreAndHasFiniteDifferenceGradients) {
+  torch::manual_seed(3);
+  const torch::Tensor observed = torch::randn({2, 6, 3}, torch::kFloat64) * 0.2;
+  const torch::Tensor c = torch::rand({2, 6}, torch::kFloat64);
+  // The same points elsewhere: zero. Points 0 and 1 are the "hips".
+  const torch::Tensor moved = observed + torch::tensor({1.0, -2.0, 3.0}, torch::kFloat64);
+  EXPECT_NEAR(geman_mcclure_centred_3d(moved, observed, c, 0, 1, 0.1).item<double>(), 0.0, 1e-12);
+  // One point 0.1 off (sigma 0.1) with the hips fixed: rho = 1/2 at that point.
+  torch::Tensor off = observed.clone();
+  off[0][3][2] += 0.1;
+  const torch::Tensor one = torch::zeros({2, 6}, torch::kFloat64);
+  one[0][3] = 1;
+  EXPECT_NEAR(geman_mcclure_centred_3d(off, observed, one, 0, 1, 0.1).item<double>(), 0.5, 1e-9);
+  EXPECT_EQ(geman_mcclure_centred_3d(off, observed, torch::zeros({2, 6}, torch::kFloat64), 0, 1, 0.1).item<double>(), 0.0);
+
+  const torch::Tensor p = (observed + torch::randn({2, 6, 3}, torch::kFloat64) * 0.1).requires_grad_(true);
+  expect_gradient_matches_finite_differences(
+      [&](const torch::Tensor& x) { return geman_mcclure_centred_3d(x, observed, c, 0, 1, 0.05); }, p);
 }
 
 TEST(TrackingLosses, SilhouetteBceAndTemporal) {

@@ -48,6 +48,7 @@ TrackingObservations make_tracking_observations(const std::vector<Image>& frames
   const int sil_w = std::max(8, static_cast<int>(std::lround(camera.width * o.silhouette_scale)));
   const int sil_h = std::max(8, static_cast<int>(std::lround(camera.height * o.silhouette_scale)));
   obs.landmarks = torch::zeros({T, 33, 3});
+  obs.world_landmarks = torch::zeros({T, 33, 3});
   obs.silhouettes = torch::zeros({T, sil_h, sil_w});
   ObservationReport r;
   r.frames = T;
@@ -55,6 +56,7 @@ TrackingObservations make_tracking_observations(const std::vector<Image>& frames
   pose.reset_tracking();
   Progress progress("landmarks and silhouettes", T);
   auto lm = obs.landmarks.accessor<float, 3>();
+  auto world = obs.world_landmarks.accessor<float, 3>();
   for (int t = 0; t < T; ++t) {
     const Image& frame = frames[t];
     if (frame.width != first.width || frame.height != first.height) {
@@ -69,6 +71,7 @@ TrackingObservations make_tracking_observations(const std::vector<Image>& frames
         lm[t][k][0] = static_cast<float>(smoothed[k].x * sx);
         lm[t][k][1] = static_cast<float>(smoothed[k].y * sy);
         lm[t][k][2] = smoothed[k].visibility >= o.min_confidence ? static_cast<float>(smoothed[k].visibility) : 0.0f;
+        for (int c = 0; c < 3; ++c) world[t][k][c] = static_cast<float>(p.world[k][c]);
       }
     } else {
       ++r.frames_without_person;

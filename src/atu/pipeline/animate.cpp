@@ -45,12 +45,13 @@ torch::Tensor tensor_of(const io::NpzArchive& npz, const std::string& key, const
 // Everything the tracker's result depends on, as text for the stage digest.
 std::string tracker_settings(const TrackingStageOptions& t) {
   const fit::TrackerOptions& o = t.tracker;
-  return fmt::format("{} {} {} {} {:g} {:g} {} {:g} {:g} {:g} {:g} {:g} {:g} {:g} {:g} {} {:g} {} {} {} {} {} {:g} {}",
+  return fmt::format("{} {} {} {} {:g} {:g} {} {:g} {:g} {:g} {:g} {:g} {:g} {:g} {:g} {} {:g} {} {} {} {} {} {:g} {} {:g} {:g} {}",
                      t.width, t.height, o.iterations, o.batch, o.learning_rate, o.per_frame_learning_rate, o.offsets,
                      o.joint_weight, o.silhouette_weight, o.temporal_weight, o.bending_weight, o.pose_weight,
                      o.limit_weight, o.arap_weight, o.gm_sigma, o.converge_window, o.trajectory.output_scale,
                      static_cast<int>(o.trajectory.kind), o.trajectory.hidden, o.trajectory.layers,
-                     o.calibrate_landmarks, o.debias_silhouette, t.observations.silhouette_scale, o.seed);
+                     o.calibrate_landmarks, o.debias_silhouette, t.observations.silhouette_scale, o.seed,
+                     o.world_weight, o.world_sigma, t.landmark_model);
 }
 
 fs::path clip_path(const AnimateOptions& o, double* start_s, std::string* reason) {
@@ -166,10 +167,16 @@ AnimateResult animate(const AnimateOptions& o) {
   const body::BodyModel model(body::load_body_model(o.model));
   std::unique_ptr<body::PosePrior> prior;
   if (!o.prior.empty()) prior = std::make_unique<body::PosePrior>(body::load_pose_prior(o.prior));
-  std::unique_ptr<vision::BlazePose> pose;
+  std::unique_ptr<vision::BlazePose> pose, video_pose;  // registration's (full, as atu register), the video's
   auto blazepose = [&]() -> vision::BlazePose& {
     if (!pose) pose = std::make_unique<vision::BlazePose>();
     return *pose;
+  };
+  auto video_blazepose = [&]() -> vision::BlazePose& {
+    vision::BlazePoseOptions options;
+    options.model = o.tracking.landmark_model;
+    if (!video_pose) video_pose = std::make_unique<vision::BlazePose>(options);
+    return *video_pose;
   };
   const fit::RegistrationOptions& ro = o.registration.registration;
   const std::string registration_digest =
@@ -274,7 +281,7 @@ AnimateResult animate(const AnimateOptions& o) {
     options.tracker.checkpoint = checkpoint;
     options.tracker.resume = resumable;
     const TrackedVideo tracked =
-        track_video(input, model, registration, video.frames, video.fps, blazepose(), prior.get(), options);
+        track_video(input, model, registration, video.frames, video.fps, video_blazepose(), prior.get(), options);
     if (tracked.result.interrupted) {
       fail(ErrorCode::kNoResult, "tracking", checkpoint.string(), "stopped after {} iterations (run again to resume)",
            tracked.result.iterations);
