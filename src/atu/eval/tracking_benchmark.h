@@ -42,7 +42,7 @@ struct TrackingBenchmarkOptions {
   int width = 384, height = 640;  // video and working size
   int max_frames = -1;            // testing: cut every sequence
   fit::TrackerOptions tracker;    // for "atu"; the others change it as their names say
-  std::string landmark_model = "heavy";  // BlazePose on the videos (as atu animate); registration uses the one passed
+  std::string landmark_model = "full";  // BlazePose on the videos (as atu animate); registration uses the one passed
   const body::PosePrior* prior = nullptr;
   std::filesystem::path shared_dir;  // ../shared/data (for "shared:" clips and makehuman)
   std::filesystem::path debian_models_dir = "/usr/share/assimp/models";  // assimp-testmodels ("debian:" clips)

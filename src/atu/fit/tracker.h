@@ -61,7 +61,9 @@ struct TrackerOptions {
   double per_frame_learning_rate = 3e-3;  // for TrajectoryKind::kPerFrame and the offsets (1e-2 drifts)
   bool offsets = false;           // per-vertex offsets Delta_t with ARAP (the paper's; ARAP doubles a step's time)
   double joint_weight = 1.0;
-  double world_weight = 1.0;      // BlazePose's metric 3D landmarks (a depth cue the 2D term lacks); 0: off
+  // BlazePose's metric 3D landmarks, a depth cue the 2D term lacks; off by default: their
+  // depth is biased by pose, and on a still video the term moves the limbs (README, Tracking).
+  double world_weight = 0.0;
   double world_sigma = 0.1;       // Geman-McClure scale of that term, body heights
   double silhouette_weight = 1.0;
   double feature_weight = 0.0;

@@ -29,9 +29,9 @@ namespace atu::pipeline {
 struct TrackingStageOptions {
   fit::TrackerOptions tracker;
   fit::ObservationOptions observations;
-  // BlazePose on the video: heavy's landmarks, and above all its metric 3D ones, track better
-  // (atu bench tracking: MPJPE 0.093 m against full's 0.122 m with the 3D term on).
-  std::string landmark_model = "heavy";
+  // BlazePose on the video; use heavy with the 3D term (its metric landmarks are better: atu
+  // bench tracking, seed 0, MPJPE 0.112 m against full's 0.122 m with the term on).
+  std::string landmark_model = "full";
   int width = 384, height = 640;      // working size (the paper's)
   std::optional<render::Camera> camera;  // a user's camera (scaled to the working size); default: the conditioning view
   double min_first_frame_iou = 0.7;   // below: warn that the video may not show this mesh
