@@ -162,7 +162,7 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
 
   // Metric 3D landmarks: BlazePose's are in metres for a person of typical size, the body in
   // the normalised frame; one scale, fitted on frame 0 (the registered body), brings them over.
-  // Face points are left out (BlazePose's head depth is poor and tilts the head back).
+  // Face points are left out: eleven points on the head would outweigh the neck's one joint.
   torch::Tensor observed_world, world_confidence;  // (T,33,3) normalised units, (T,33)
   const torch::Tensor cam_rotation =  // (3,3) cam_from_world; Eigen is column-major
       torch::from_blob(const_cast<float*>(obs.camera.cam_from_world_rotation.data()), {3, 3}, torch::kFloat32).t().clone();
@@ -186,7 +186,7 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
       observed_world = obs.world_landmarks * scale;
       // Unlike the 2D landmarks' bias, this one is not removed: it depends on the pose (an
       // A-pose's arms come out 0.15 body heights towards the camera, hanging arms do not), and
-      // removing frame 0's made MPJPE worse (walk_default: 0.139 m against 0.099 m).
+      // removing frame 0's made MPJPE worse (walk_default, BlazePose full: 0.139 m against 0.099 m).
       const double residual = ((observed0 * scale - model0).norm(2, 1) * world_confidence[0]).sum().item<double>() /
                               world_confidence[0].sum().item<double>();
       spdlog::info("tracking: 3D landmarks scaled by {:.3f} (metres to body units); frame 0 mean difference {:.3f} body heights",

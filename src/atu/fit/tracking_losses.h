@@ -17,9 +17,9 @@ torch::Tensor geman_mcclure_landmarks(const torch::Tensor& projected, const torc
                                       const torch::Tensor& confidence, double image_height, double sigma);
 
 // Geman-McClure term on hip-centred 3D landmarks: rho(r) = r^2 / (r^2 + sigma^2) of the
-// distance r (body heights) between model (B,K,3) and observed (B,K,3) points, each first
-// centred on the mean of its points `hips` (two indices), weighted by confidence (B,K) and
-// averaged over the confident points. Zero when nothing is observed.
+// distance r (body heights) between model (B,K,3) and observed (B,K,3) points, each set first
+// centred on the midpoint of its points left_hip and right_hip, weighted by confidence (B,K)
+// and averaged over the confident points. Zero when nothing is observed.
 torch::Tensor geman_mcclure_centred_3d(const torch::Tensor& model, const torch::Tensor& observed,
                                        const torch::Tensor& confidence, int64_t left_hip, int64_t right_hip, double sigma);
 
