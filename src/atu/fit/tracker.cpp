@@ -276,18 +276,18 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
       ScopedTimer timer(result.timings, "deform (body + binding)");
       s = deform(frames);
     }
+    torch::Tensor lm;  // (B,33,3) the body's BlazePose points, for the 2D and the 3D term
     {
       ScopedTimer timer(result.timings, "term joints");
       const torch::Tensor observed = observed_landmarks.index_select(0, frames);
-      const torch::Tensor lm = model.blazepose_landmarks(s.body);
+      lm = model.blazepose_landmarks(s.body);
       const torch::Tensor px = render::project_vertices(lm, {obs.camera}).pixels;
       terms[0] = o.joint_weight * geman_mcclure_landmarks(px, observed.slice(2, 0, 2), observed.select(2, 2) * landmark_valid,
                                                           obs.camera.height, o.gm_sigma);
     }
     if (observed_world.defined()) {
       ScopedTimer timer(result.timings, "term world");
-      const torch::Tensor lm = torch::matmul(model.blazepose_landmarks(s.body), cam_rotation.t());
-      terms[9] = o.world_weight * geman_mcclure_centred_3d(lm, observed_world.index_select(0, frames),
+      terms[9] = o.world_weight * geman_mcclure_centred_3d(torch::matmul(lm, cam_rotation.t()), observed_world.index_select(0, frames),
                                                            world_confidence.index_select(0, frames), kLeftHip, kRightHip,
                                                            o.world_sigma);
     }

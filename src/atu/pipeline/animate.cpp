@@ -173,6 +173,7 @@ AnimateResult animate(const AnimateOptions& o) {
     return *pose;
   };
   auto video_blazepose = [&]() -> vision::BlazePose& {
+    if (o.tracking.landmark_model == vision::BlazePoseOptions{}.model) return blazepose();  // the same model: one instance
     vision::BlazePoseOptions options;
     options.model = o.tracking.landmark_model;
     if (!video_pose) video_pose = std::make_unique<vision::BlazePose>(options);
