@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <signal.h>
@@ -561,6 +562,32 @@ TEST(Cli, TrackRefusesBadArgumentsByName) {
   r = run_atu("bench tracking --sequences " + (dir / "file.txt").string(), dir);
   EXPECT_NE(r.status, 0);
   EXPECT_NE(last_line(r.err).find("not JSON"), std::string::npos) << r.err;
+}
+
+TEST(Cli, BenchTrackingRunsATinySequenceAndSavesItsTracks) {
+  if (!have_pipeline_models()) GTEST_SKIP() << "BlazePose models not installed";
+  if (!fs::exists(testing::assimp_models_dir() / "BVH" / "01_01.bvh")) GTEST_SKIP() << "assimp-testmodels not installed";
+  const auto dir = testing::fresh_temp_dir("cli_bench_tracking");
+  write_file_atomic(dir / "seq.json",
+                    R"({"sequences": [{"name": "tiny", "clip": "debian:01_01.bvh", "start_s": 1.0, "shape_seed": 3}]})", "test");
+  const CommandResult r = run_atu("bench tracking --sequences " + (dir / "seq.json").string() + " --max-frames 4 --iterations 3 "
+                                  "--width 96 --height 160 --methods atu --methods no_shading --json " + (dir / "b.json").string() +
+                                  " --save-tracks " + (dir / "tracks").string(), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(read_file(dir / "b.json", "test"));
+  for (const char* method : {"atu", "no_shading"}) {
+    const nlohmann::json& m = j["methods"][method];
+    EXPECT_TRUE(std::isfinite(m["mpjpe"].get<double>())) << method;
+    // The depth and image-plane parts of the joint error are each at most the whole.
+    EXPECT_LE(m["depth_error"].get<double>(), m["mpjpe"].get<double>() + 1e-9) << method;
+    EXPECT_LE(m["image_plane_error"].get<double>(), m["mpjpe"].get<double>() + 1e-9) << method;
+    EXPECT_GT(m["image_plane_error"].get<double>() + m["depth_error"].get<double>(), 0.0) << method;
+  }
+  const io::NpzArchive saved = io::read_npz(dir / "tracks" / "tiny_atu.npz");
+  EXPECT_EQ(saved.at("joints").shape, (std::vector<int64_t>{4, 24, 3}));
+  EXPECT_EQ(saved.at("gt_joints").shape, (std::vector<int64_t>{4, 24, 3}));
+  EXPECT_EQ(saved.at("cam_from_world").shape, (std::vector<int64_t>{3, 3}));
+  EXPECT_TRUE(fs::exists(dir / "tracks" / "tiny_no_shading.npz"));
 }
 
 }  // namespace

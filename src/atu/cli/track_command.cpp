@@ -32,6 +32,7 @@ void add_tracker_options(CLI::App* sub, fit::TrackerOptions& t) {
   sub->add_option("--world-weight", t.world_weight, "Weight of the 3D term on BlazePose's metric landmarks (0: off, as in the paper; try 1 with --landmark-model heavy)")->capture_default_str();
   sub->add_option("--world-sigma", t.world_sigma, "Geman-McClure scale of the 3D landmark term, body heights")->capture_default_str();
   sub->add_option("--silhouette-weight", t.silhouette_weight, "Weight of the silhouette term")->capture_default_str();
+  sub->add_option("--shading-weight", t.shading_weight, "Weight of the shading term: the mesh in the conditioning look against the frames' grey levels (0: off, as in the paper)")->capture_default_str();
   sub->add_option("--temporal-weight", t.temporal_weight, "Weight of the temporal term")->capture_default_str();
   sub->add_option("--bending-weight", t.bending_weight, "Weight of the extreme-bending term")->capture_default_str();
   sub->add_option("--pose-weight", t.pose_weight, "Weight of the pose prior term")->capture_default_str();
@@ -107,13 +108,15 @@ void add_track_commands(CLI::App& app, Commands& commands) {
   tr->add_option("--sequences", b->sequences, "Sequence definition JSON (default: the built-in version 1 set)");
   tr->add_flag("--print-sequences", b->print_sequences, "Print the built-in sequence definition and exit");
   tr->add_option("--methods", b->bench.methods, "atu, per_frame, per_frame_smoothed, no_temporal, no_bending, no_pose_prior, "
-                 "no_world, opt_parameters")->capture_default_str();
+                 "no_world, no_shading, opt_parameters")->capture_default_str();
   tr->add_option("--max-frames", b->bench.max_frames, "Cut every sequence to this many frames (quick runs)");
   tr->add_option("--width", b->bench.width, "Video and working width")->capture_default_str();
   tr->add_option("--height", b->bench.height, "Video and working height")->capture_default_str();
   tr->add_option("--shared", b->bench.shared_dir, "The shared data folder (default: $ATU_SHARED_DATA or ../shared/data)");
   tr->add_option("--prior", b->prior, "Pose prior .npz");
   tr->add_option("--json", b->json, "Also write the results as JSON");
+  tr->add_option("--save-tracks", b->bench.tracks_dir, "Also write each sequence's tracked and ground-truth joints and "
+                 "vertices to DIR/<sequence>_<method>.npz");
   tr->add_option("--landmark-model", b->bench.landmark_model, "BlazePose lite, full or heavy on the videos (registration: full)")
       ->capture_default_str();
   add_tracker_options(tr, b->bench.tracker);

@@ -18,6 +18,7 @@
 #include "atu/fit/tracking_observations.h"
 #include "atu/generate/mocap_reference.h"
 #include "atu/io/bvh.h"
+#include "atu/io/npy.h"
 #include "atu/vision/multiview_landmarks.h"
 
 namespace atu::eval {
@@ -119,9 +120,11 @@ fit::TrackerOptions method_options(const std::string& method, const fit::Tracker
     o.pose_weight = 0;
   } else if (method == "no_world") {
     o.world_weight = 0;  // the paper's terms only
+  } else if (method == "no_shading") {
+    o.shading_weight = 0;
   } else {
     fail(ErrorCode::kBadValue, kStage, "", "unknown method '{}' (atu, per_frame, per_frame_smoothed, no_temporal, "
-         "no_bending, no_pose_prior, no_world, opt_parameters)", method);
+         "no_bending, no_pose_prior, no_world, no_shading, opt_parameters)", method);
   }
   return o;
 }
@@ -135,6 +138,9 @@ MotionErrors TrackingBenchmarkResult::mean(size_t m) const {
     e.pve += s.errors.pve / r.size();
     e.accel += s.errors.accel / r.size();
     e.accel_mm_per_frame2 += s.errors.accel_mm_per_frame2 / r.size();
+    e.depth_error += s.errors.depth_error / r.size();
+    e.image_plane_error += s.errors.image_plane_error / r.size();
+    e.first_frame_mpjpe += s.errors.first_frame_mpjpe / r.size();
   }
   return e;
 }
@@ -169,7 +175,8 @@ nlohmann::json TrackingBenchmarkResult::to_json() const {
   nlohmann::json methods_json = nlohmann::json::object();
   const auto errors_json = [](const MotionErrors& e) {
     return nlohmann::json{{"mpjpe", e.mpjpe}, {"pa_mpjpe", e.pa_mpjpe}, {"pve", e.pve}, {"accel", e.accel},
-                          {"accel_mm_per_frame2", e.accel_mm_per_frame2}};
+                          {"accel_mm_per_frame2", e.accel_mm_per_frame2}, {"depth_error", e.depth_error},
+                          {"image_plane_error", e.image_plane_error}, {"first_frame_mpjpe", e.first_frame_mpjpe}};
   };
   for (size_t m = 0; m < methods.size(); ++m) {
     nlohmann::json j = errors_json(mean(m));
@@ -201,6 +208,9 @@ nlohmann::json TrackingBenchmarkResult::to_json() const {
                      {"pve", "m, pelvis aligned, body-model vertices"},
                      {"accel", "m/s^2 at the sequence fps (second differences of the 24 SMPL joints)"},
                      {"accel_mm_per_frame2", "mm/frame^2 (WHAM's unit)"},
+                     {"depth_error", "m, mean |camera-depth component| of the root-relative joint error"},
+                     {"image_plane_error", "m, mean image-plane component of the root-relative joint error"},
+                     {"first_frame_mpjpe", "m, frame 0 (the registration, where tracking starts)"},
                      {"seconds", "tracking only, per sequence"}}},
           {"sequences", seq}};
 }
@@ -271,15 +281,30 @@ TrackingBenchmarkResult run_tracking_benchmark(const std::vector<TrackingSequenc
     result.observation_seconds.push_back(watch.seconds());
     result.frames_without_person.push_back(report.frames_without_person);
     const double to_metres = 1.0 / ref.normalization.scale;
+    const torch::Tensor cam_from_world =  // (3,3); Eigen is column-major
+        torch::from_blob(const_cast<float*>(ref.camera.cam_from_world_rotation.data()), {3, 3}, torch::kFloat32).t().clone();
     const auto errors = [&](const torch::Tensor& joints, const torch::Tensor& vertices) {
       MotionErrors e = motion_errors(joints * to_metres, gt_joints * to_metres, vertices * to_metres, gt_vertices * to_metres,
-                                     seq.fps);
+                                     seq.fps, 0, cam_from_world);
       return e;
     };
     const torch::Tensor init_joints = torch::from_blob(const_cast<float*>(registration.body_joints.data()), {1, 24, 3}).expand({T, 24, 3});
     const torch::Tensor init_vertices =
         torch::from_blob(const_cast<float*>(registration.body_vertices.data()), {1, model.num_vertices(), 3}).expand({T, -1, 3});
     const MotionErrors initial = errors(init_joints, init_vertices);
+    const auto save_tracks = [&](const std::string& method, const torch::Tensor& joints, const torch::Tensor& vertices) {
+      if (options.tracks_dir.empty()) return;
+      const auto array = [](const torch::Tensor& t) {  // float32, C order
+        const torch::Tensor c = t.detach().contiguous().to(torch::kFloat32);
+        return io::make_array(std::vector<int64_t>(c.sizes().begin(), c.sizes().end()),
+                              std::vector<float>(c.data_ptr<float>(), c.data_ptr<float>() + c.numel()));
+      };
+      std::filesystem::create_directories(options.tracks_dir);
+      io::write_npz(options.tracks_dir / (seq.name + "_" + method + ".npz"),
+                    {{"joints", array(joints * to_metres)}, {"gt_joints", array(gt_joints * to_metres)},
+                     {"vertices", array(vertices * to_metres)}, {"gt_vertices", array(gt_vertices * to_metres)},
+                     {"cam_from_world", array(cam_from_world)}, {"landmarks", array(obs.landmarks)}});
+    };
     std::map<std::string, fit::TrackingResult> done;
     std::map<std::string, double> seconds;
     const auto run = [&](const std::string& method) -> const fit::TrackingResult& {
@@ -298,17 +323,22 @@ TrackingBenchmarkResult run_tracking_benchmark(const std::vector<TrackingSequenc
       msr.initial = initial;
       if (method == "per_frame_smoothed") {
         const fit::TrackingResult& r = run("per_frame");
-        msr.errors = errors(gaussian_smooth(r.body_joints, 2.0), gaussian_smooth(r.body_vertices, 2.0));
+        const torch::Tensor joints = gaussian_smooth(r.body_joints, 2.0), vertices = gaussian_smooth(r.body_vertices, 2.0);
+        msr.errors = errors(joints, vertices);
+        save_tracks(method, joints, vertices);
         msr.seconds = seconds["per_frame"];
         msr.timings = r.timings.report();
       } else {
         const fit::TrackingResult& r = run(method);
         msr.errors = errors(r.body_joints, r.body_vertices);
+        save_tracks(method, r.body_joints, r.body_vertices);
         msr.seconds = seconds[method];
         msr.timings = r.timings.report();
       }
-      spdlog::info("bench tracking: {} / {}: MPJPE {:.4f} m, PVE {:.4f} m, accel {:.3f} m/s^2 (initial MPJPE {:.4f}), {:.1f} s",
-                   seq.name, method, msr.errors.mpjpe, msr.errors.pve, msr.errors.accel, initial.mpjpe, msr.seconds);
+      spdlog::info("bench tracking: {} / {}: MPJPE {:.4f} m (depth {:.4f}, image plane {:.4f}, frame 0 {:.4f}), PVE {:.4f} m, "
+                   "accel {:.3f} m/s^2 (initial MPJPE {:.4f}), {:.1f} s", seq.name, method, msr.errors.mpjpe,
+                   msr.errors.depth_error, msr.errors.image_plane_error, msr.errors.first_frame_mpjpe, msr.errors.pve,
+                   msr.errors.accel, initial.mpjpe, msr.seconds);
       result.results[m].push_back(msr);
     }
   }

@@ -46,6 +46,9 @@ struct TrackingBenchmarkOptions {
   const body::PosePrior* prior = nullptr;
   std::filesystem::path shared_dir;  // ../shared/data (for "shared:" clips and makehuman)
   std::filesystem::path debian_models_dir = "/usr/share/assimp/models";  // assimp-testmodels ("debian:" clips)
+  // When set, each sequence's tracked and ground-truth joints and vertices (metres, the
+  // normalised frame), the camera rotation and the landmarks go to DIR/<sequence>_<method>.npz.
+  std::filesystem::path tracks_dir;
 };
 
 struct MethodSequenceResult {

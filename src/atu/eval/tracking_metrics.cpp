@@ -19,11 +19,19 @@ torch::Tensor procrustes_align(const torch::Tensor& x, const torch::Tensor& y) {
 }
 
 MotionErrors motion_errors(const torch::Tensor& joints, const torch::Tensor& gt_joints, const torch::Tensor& vertices,
-                           const torch::Tensor& gt_vertices, double fps, int64_t pelvis) {
+                           const torch::Tensor& gt_vertices, double fps, int64_t pelvis,
+                           const torch::Tensor& cam_from_world) {
   MotionErrors e;
   const torch::Tensor j = joints.to(torch::kFloat64), g = gt_joints.to(torch::kFloat64);
   const torch::Tensor root = j.select(1, pelvis).unsqueeze(1), gt_root = g.select(1, pelvis).unsqueeze(1);
-  e.mpjpe = ((j - root) - (g - gt_root)).norm(2, -1).mean().item<double>();
+  const torch::Tensor joint_error = (j - root) - (g - gt_root);  // (T,K,3)
+  e.mpjpe = joint_error.norm(2, -1).mean().item<double>();
+  e.first_frame_mpjpe = joint_error[0].norm(2, -1).mean().item<double>();
+  if (cam_from_world.defined()) {
+    const torch::Tensor in_camera = torch::matmul(joint_error, cam_from_world.to(torch::kFloat64).t());
+    e.depth_error = in_camera.select(-1, 2).abs().mean().item<double>();
+    e.image_plane_error = in_camera.slice(-1, 0, 2).norm(2, -1).mean().item<double>();
+  }
   e.pa_mpjpe = (procrustes_align(j, g) - g).norm(2, -1).mean().item<double>();
   if (vertices.defined() && gt_vertices.defined()) {
     const torch::Tensor v = vertices.to(torch::kFloat64) - root, gv = gt_vertices.to(torch::kFloat64) - gt_root;

@@ -14,12 +14,20 @@ struct MotionErrors {
   double pve = 0;       // mean vertex error, pelvis aligned (0 without vertices)
   double accel = 0;     // mean |a_pred - a_gt| of root-relative joints over frames 1..T-2, m/s^2
   double accel_mm_per_frame2 = 0;  // the same in WHAM's unit, mm / frame^2
+  // Where the joint error lies (filled when a camera rotation is given): the mean |depth|
+  // component and the mean image-plane component of the root-relative joint error, in the
+  // camera's axes; and frame 0's MPJPE (the registration's error, tracking starts there).
+  double depth_error = 0;
+  double image_plane_error = 0;
+  double first_frame_mpjpe = 0;
 };
 
 // joints (T,K,3), ground truth the same; vertices (T,V,3) or undefined; pelvis: the joint
-// index subtracted (SMPL joint 0).
+// index subtracted (SMPL joint 0); cam_from_world (3,3) or undefined: the camera whose depth
+// and image-plane error components are reported.
 MotionErrors motion_errors(const torch::Tensor& joints, const torch::Tensor& gt_joints, const torch::Tensor& vertices,
-                           const torch::Tensor& gt_vertices, double fps, int64_t pelvis = 0);
+                           const torch::Tensor& gt_vertices, double fps, int64_t pelvis = 0,
+                           const torch::Tensor& cam_from_world = {});
 
 // Each frame's best similarity (Umeyama, with scale) of x onto y, applied to x: (T,K,3).
 torch::Tensor procrustes_align(const torch::Tensor& x, const torch::Tensor& y);

@@ -1,5 +1,7 @@
 #include "atu/eval/tracking_metrics.h"
 
+#include <cmath>
+
 #include <gtest/gtest.h>
 
 #include "atu/body/rotation.h"
@@ -33,6 +35,26 @@ TEST(TrackingMetrics, RootRelativeProcrustesAndAcceleration) {
   torch::Tensor shifted = gt.clone();
   shifted[4].add_(0.01);
   EXPECT_LT(motion_errors(shifted, gt, {}, {}, 30).accel, 1e-9);
+}
+
+TEST(TrackingMetrics, SplitsTheJointErrorIntoDepthAndImagePlane) {
+  torch::manual_seed(4);
+  const torch::Tensor gt = torch::randn({6, 24, 3}, torch::kFloat64);
+  // A camera turned 90 degrees about y: its depth axis is the world's x (up to sign).
+  const torch::Tensor cam_from_world = body::axis_angle_to_matrix(torch::tensor({{0.0, M_PI / 2, 0.0}}, torch::kFloat64))[0];
+  torch::Tensor moved = gt.clone();
+  moved.select(1, 5).select(1, 0).add_(0.03);  // joint 5 moves 3 cm along world x in every frame
+  MotionErrors e = motion_errors(moved, gt, {}, {}, 30, 0, cam_from_world);
+  EXPECT_NEAR(e.depth_error, 0.03 / 24, 1e-9);
+  EXPECT_NEAR(e.image_plane_error, 0.0, 1e-9);
+  EXPECT_NEAR(e.first_frame_mpjpe, 0.03 / 24, 1e-12);
+  moved = gt.clone();
+  moved.select(1, 5).select(1, 1).add_(0.03);  // along y: in the image plane
+  e = motion_errors(moved, gt, {}, {}, 30, 0, cam_from_world);
+  EXPECT_NEAR(e.depth_error, 0.0, 1e-9);
+  EXPECT_NEAR(e.image_plane_error, 0.03 / 24, 1e-9);
+  // Without a camera the split is not computed.
+  EXPECT_EQ(motion_errors(moved, gt, {}, {}, 30).depth_error, 0.0);
 }
 
 }  // namespace

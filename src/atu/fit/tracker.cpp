@@ -17,8 +17,8 @@ namespace {
 
 constexpr const char* kStage = "tracking";
 const char* const kTerms[] = {"joints",     "silhouette", "features", "temporal", "bending",
-                              "pose_prior", "arap",       "offsets",  "limits",   "world"};
-constexpr int kTermCount = 10;
+                              "pose_prior", "arap",       "offsets",  "limits",   "world", "shading"};
+constexpr int kTermCount = 11;
 constexpr int64_t kLeftHip = 23, kRightHip = 24, kFirstBodyLandmark = 11;  // BlazePose indices
 
 torch::Tensor faces_of(const MatX3i& f) {
@@ -103,6 +103,10 @@ void check_inputs(const Binding& binding, const MatX3f& mesh_vertices,
   if (obs.world_landmarks.defined() && (obs.world_landmarks.sizes() != obs.landmarks.sizes() ||
                                         !torch::isfinite(obs.world_landmarks).all().item<bool>())) {
     fail(ErrorCode::kBadValue, kStage, "", "world landmarks must be finite and (T,33,3) like the landmarks");
+  }
+  if (obs.intensity.defined() && (obs.intensity.sizes() != obs.silhouettes.sizes() ||
+                                  !torch::isfinite(obs.intensity).all().item<bool>())) {
+    fail(ErrorCode::kBadValue, kStage, "", "intensity must be finite and (T,h,w) like the silhouettes");
   }
   if (!torch::isfinite(obs.landmarks).all().item<bool>() || !torch::isfinite(obs.silhouettes).all().item<bool>()) {
     fail(ErrorCode::kBadValue, kStage, "", "observations hold NaN or Inf");
@@ -314,6 +318,11 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
         alpha = alpha - (alpha.detach() - hard);
       }
       terms[1] = o.silhouette_weight * silhouette_bce(alpha, obs.silhouettes.index_select(0, frames));
+    }
+    if (o.shading_weight > 0 && obs.intensity.defined()) {
+      ScopedTimer timer(result.timings, "term shading");
+      terms[10] = o.shading_weight * shading_loss(s.mesh, faces, sil_camera, obs.intensity.index_select(0, frames),
+                                                  obs.silhouettes.index_select(0, frames), o.shading);
     }
     if (features && o.feature_weight > 0) {
       ScopedTimer timer(result.timings, "term features");

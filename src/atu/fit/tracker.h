@@ -8,6 +8,8 @@
 //   L = w_j L_j (Geman-McClure reprojection) + w_sil L_sil (BCE of soft silhouettes)
 //     + w_3d L_3d (Geman-McClure on hip-centred 3D landmarks vs BlazePose's metric ones, in
 //       camera axes, scaled to the body on frame 0; not in the paper)
+//     + w_shade L_shade (Charbonnier on the grey levels of the mesh rendered in the
+//       conditioning look vs the frames', inside the silhouettes; not in the paper)
 //     + w_phi L_phi (dense features, pluggable, off by default)
 //     + w_temp L_temp (first differences of T, R, theta and 3D joints within a batch)
 //     + w_bend L_ex.ben. + w_theta L_theta (prior latent norm, or |theta - theta_0|^2)
@@ -31,6 +33,7 @@
 #include "atu/core/timer.h"
 #include "atu/fit/binding.h"
 #include "atu/fit/registration.h"
+#include "atu/fit/shading_term.h"
 #include "atu/fit/trajectory.h"
 #include "atu/render/camera.h"
 #include "atu/render/soft_silhouette.h"
@@ -45,6 +48,9 @@ struct TrackingObservations {
   // (T,33,3) float32: BlazePose's metric landmarks (metres, camera axes, centred between the
   // hips); undefined when the source has none. Their confidence is `landmarks`'.
   torch::Tensor world_landmarks;
+  // (T,h,w) float32 in [0,1]: the frames' grey levels at the silhouettes' size, for the
+  // shading term; undefined when the source has none.
+  torch::Tensor intensity;
   double fps = 30;
   int frames() const { return static_cast<int>(landmarks.size(0)); }
 };
@@ -66,6 +72,10 @@ struct TrackerOptions {
   double world_weight = 0.0;
   double world_sigma = 0.1;       // Geman-McClure scale of that term, body heights
   double silhouette_weight = 1.0;
+  // The frames' shading against the mesh's in the conditioning look (fit/shading_term.h);
+  // on by default: it halves the depth error on the benchmark's walk (README, Tracking).
+  double shading_weight = 1.0;
+  ShadingTermOptions shading;
   double feature_weight = 0.0;
   double temporal_weight = 0.1;
   double bending_weight = 1e-3;

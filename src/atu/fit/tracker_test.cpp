@@ -87,12 +87,18 @@ std::unique_ptr<Sequence> make_sequence() {
   const torch::Tensor lm_cam = torch::matmul(lm, cam_rotation.t()) * 1.7f;
   s->obs.world_landmarks = (lm_cam - 0.5 * (lm_cam.select(1, 23) + lm_cam.select(1, 24)).unsqueeze(1)).contiguous();
   s->obs.silhouettes = torch::zeros({T, 80, 48});
+  s->obs.intensity = torch::zeros({T, 80, 48});  // the conditioning look, as the video shows it
   const render::Camera small = s->obs.camera.resized(48, 80);
   for (int t = 0; t < T; ++t) {
     const Image mask = render::render_mask(matrix_of(gt_vertices[t]), model.data().faces, small);
+    const Image shaded = render::render_shaded(matrix_of(gt_vertices[t]), model.data().faces, small);
     auto a = s->obs.silhouettes.accessor<float, 3>();
+    auto g = s->obs.intensity.accessor<float, 3>();
     for (int y = 0; y < 80; ++y) {
-      for (int x = 0; x < 48; ++x) a[t][y][x] = mask.at(x, y)[0] > 0 ? 1.0f : 0.0f;
+      for (int x = 0; x < 48; ++x) {
+        a[t][y][x] = mask.at(x, y)[0] > 0 ? 1.0f : 0.0f;
+        g[t][y][x] = shaded.at(x, y)[0] / 255.0f;
+      }
     }
   }
   return s;
@@ -148,6 +154,28 @@ TEST(Tracker, MetricLandmarksResolveDepthThatTwoDimensionsLeaveOpen) {
   TrackingObservations bad = s->obs;
   bad.world_landmarks = s->obs.world_landmarks.clone();
   bad.world_landmarks[1][12][2] = std::nanf("");
+  o.iterations = 1;
+  EXPECT_THROW(track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, bad, nullptr, o), Error);
+}
+
+TEST(Tracker, ShadingResolvesDepthThatTwoDimensionsLeaveOpen) {
+  auto s = make_sequence();
+  if (!s) GTEST_SKIP() << "assimp-testmodels not installed";
+  TrackerOptions o = quick_options();
+  o.shading_weight = 0.0;
+  const TrackingResult plain = track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, s->obs, nullptr, o);
+  o.shading_weight = 1.0;
+  const TrackingResult shaded = track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, s->obs, nullptr, o);
+  const double without = mpjpe(plain.body_joints, s->gt_joints), with = mpjpe(shaded.body_joints, s->gt_joints);
+  std::printf("MPJPE (normalised units): landmarks and silhouettes %.4f, with shading %.4f\n", without, with);
+  EXPECT_LT(with, 0.8 * without);
+  EXPECT_EQ(shaded.log.back().terms[10].first, "shading");
+  EXPECT_GT(shaded.log.back().terms[10].second, 0.0);
+  EXPECT_TRUE(shaded.timings.entries().count("term shading"));
+  EXPECT_TRUE(torch::isfinite(shaded.mesh_vertices).all().item<bool>());
+  // Refused when the grey levels do not fit the silhouettes.
+  TrackingObservations bad = s->obs;
+  bad.intensity = s->obs.intensity.slice(1, 0, 40).contiguous();
   o.iterations = 1;
   EXPECT_THROW(track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, bad, nullptr, o), Error);
 }

@@ -5,25 +5,13 @@
 #include <functional>
 
 #include "atu/body/rotation.h"
+#include "atu/fit/finite_differences_testing.h"
 #include "atu/geometry/primitives.h"
 
 namespace atu::fit {
 namespace {
 
-// Central differences of a scalar loss f at every element of p (float64, requires grad).
-void expect_gradient_matches_finite_differences(const std::function<torch::Tensor(const torch::Tensor&)>& f,
-                                                const torch::Tensor& p) {
-  f(p).backward();
-  const torch::Tensor analytic = p.grad().clone();
-  torch::NoGradGuard no_grad;
-  for (int64_t i = 0; i < p.numel(); ++i) {
-    torch::Tensor plus = p.detach().clone(), minus = p.detach().clone();
-    plus.view(-1)[i] += 1e-6;
-    minus.view(-1)[i] -= 1e-6;
-    const double numeric = (f(plus) - f(minus)).item<double>() / 2e-6;
-    EXPECT_NEAR(analytic.view(-1)[i].item<double>(), numeric, 1e-6 + 1e-4 * std::abs(numeric)) << i;
-  }
-}
+using testing::expect_gradient_matches_finite_differences;
 
 TEST(TrackingLosses, GemanMcClureIsRobustAndIgnoresUnseenPoints) {
   const torch::Tensor observed = torch::zeros({1, 3, 2});

@@ -9,7 +9,11 @@
 
 namespace atu::fit {
 
-torch::Tensor frame_silhouette(const Image& frame, int height, int width, int threshold) {
+namespace {
+
+// Area downsampling of a per-pixel value of the frame to height x width cells.
+template <typename PixelValue>
+torch::Tensor area_average(const Image& frame, int height, int width, PixelValue value) {
   torch::Tensor out = torch::zeros({height, width});
   torch::Tensor count = torch::zeros({height, width});
   auto o = out.accessor<float, 2>();
@@ -18,14 +22,31 @@ torch::Tensor frame_silhouette(const Image& frame, int height, int width, int th
     const int ty = std::min(height - 1, static_cast<int>(static_cast<int64_t>(y) * height / frame.height));
     for (int x = 0; x < frame.width; ++x) {
       const int tx = std::min(width - 1, static_cast<int>(static_cast<int64_t>(x) * width / frame.width));
-      const uint8_t* p = frame.at(x, y);
-      bool background = true;
-      for (int k = 0; k < std::min(3, frame.channels); ++k) background = background && p[k] > threshold;
-      o[ty][tx] += background ? 0.0f : 1.0f;
+      o[ty][tx] += value(frame.at(x, y));
       c[ty][tx] += 1.0f;
     }
   }
   return out / count.clamp_min(1.0f);
+}
+
+}  // namespace
+
+torch::Tensor frame_silhouette(const Image& frame, int height, int width, int threshold) {
+  const int channels = std::min(3, frame.channels);
+  return area_average(frame, height, width, [&](const uint8_t* p) {
+    bool background = true;
+    for (int k = 0; k < channels; ++k) background = background && p[k] > threshold;
+    return background ? 0.0f : 1.0f;
+  });
+}
+
+torch::Tensor frame_intensity(const Image& frame, int height, int width) {
+  const int channels = std::min(3, frame.channels);
+  return area_average(frame, height, width, [&](const uint8_t* p) {
+    float sum = 0;
+    for (int k = 0; k < channels; ++k) sum += p[k];
+    return sum / (255.0f * channels);
+  });
 }
 
 TrackingObservations make_tracking_observations(const std::vector<Image>& frames, double fps, const render::Camera& camera,
@@ -50,6 +71,7 @@ TrackingObservations make_tracking_observations(const std::vector<Image>& frames
   obs.landmarks = torch::zeros({T, 33, 3});
   obs.world_landmarks = torch::zeros({T, 33, 3});
   obs.silhouettes = torch::zeros({T, sil_h, sil_w});
+  obs.intensity = torch::zeros({T, sil_h, sil_w});
   ObservationReport r;
   r.frames = T;
   vision::LandmarkSmoother smoother;
@@ -78,6 +100,7 @@ TrackingObservations make_tracking_observations(const std::vector<Image>& frames
       r.missing.push_back(t);
     }
     obs.silhouettes[t] = frame_silhouette(frame, sil_h, sil_w, o.background_threshold);
+    obs.intensity[t] = frame_intensity(frame, sil_h, sil_w);
     progress.advance();
   }
   progress.finish();

@@ -34,4 +34,7 @@ TrackingObservations make_tracking_observations(const std::vector<Image>& frames
 // not background (area downsampling of the thresholded mask).
 torch::Tensor frame_silhouette(const Image& frame, int height, int width, int background_threshold);
 
+// Grey level (h,w) float in [0,1] of a frame: the mean of its channels, area-downsampled.
+torch::Tensor frame_intensity(const Image& frame, int height, int width);
+
 }  // namespace atu::fit

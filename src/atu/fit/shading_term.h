@@ -1,0 +1,49 @@
+// A shading data term (not in the paper; a dense cue in place of its DINOv2 features, which a
+// fresh machine cannot get): the deformed mesh rendered with the conditioning render's
+// Lambert headlight (render/shade.h) against the video frame's grey levels, inside the
+// silhouettes. The video shows the mesh in that look (the conditioning frame asks the video
+// model for it), and its shading carries what the 2D landmarks and the silhouette lack from
+// one front view: which way each surface faces, so a torso that leans towards the camera or
+// an arm that swings in depth changes the image. A per-frame gain and offset, fitted in
+// closed form (no gradient), absorb the video's exposure; the residual goes through a
+// Charbonnier (pseudo-Huber) penalty, robust to texture and noise the model adds.
+//
+// Differentiable through render::interpolate: the gradient reaches the vertices through the
+// interpolated normals and the barycentrics (not across silhouette edges).
+#pragma once
+
+#include <torch/torch.h>
+
+#include "atu/render/camera.h"
+#include "atu/render/shade.h"
+
+namespace atu::fit {
+
+struct ShadingTermOptions {
+  render::ShadeOptions shade;  // albedo, ambient, light direction: the conditioning render's
+  double charbonnier = 0.02;   // sqrt(r^2 + c^2) - c, r in [0,1] grey levels
+  double interior = 0.999;     // observed silhouette fraction above which a pixel is inside
+  bool fit_gain = true;        // per-frame gain and offset of the rendered grey onto the video's
+};
+
+// Area-weighted unit vertex normals (B,V,3) of vertices (B,V,3) float32, faces (F,3) int64.
+torch::Tensor vertex_normals(const torch::Tensor& vertices, const torch::Tensor& faces);
+
+struct LambertRender {
+  torch::Tensor intensity;  // (B,h,w) grey in [0,1], 0 where empty
+  torch::Tensor mask;       // (B,h,w) bool: covered pixels
+};
+
+// The conditioning look without antialiasing: smooth normals, two-sided (a face seen from
+// behind is lit as its front), headlight in the camera frame. vertices (B,V,3) world.
+LambertRender render_lambert(const torch::Tensor& vertices, const torch::Tensor& faces, const render::Camera& camera,
+                             int height, int width, const render::ShadeOptions& shade);
+
+// The term: mean Charbonnier residual over pixels covered by the render and inside the
+// observed silhouette, frames with fewer than 16 such pixels left out. vertices (B,V,3)
+// world; observed_intensity (B,h,w) and observed_silhouette (B,h,w) float32 in [0,1].
+torch::Tensor shading_loss(const torch::Tensor& vertices, const torch::Tensor& faces, const render::Camera& camera,
+                           const torch::Tensor& observed_intensity, const torch::Tensor& observed_silhouette,
+                           const ShadingTermOptions& options = {});
+
+}  // namespace atu::fit
