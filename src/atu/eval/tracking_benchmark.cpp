@@ -19,6 +19,7 @@
 #include "atu/generate/mocap_reference.h"
 #include "atu/io/bvh.h"
 #include "atu/io/npy.h"
+#include "atu/render/project.h"
 #include "atu/vision/multiview_landmarks.h"
 
 namespace atu::eval {
@@ -281,8 +282,7 @@ TrackingBenchmarkResult run_tracking_benchmark(const std::vector<TrackingSequenc
     result.observation_seconds.push_back(watch.seconds());
     result.frames_without_person.push_back(report.frames_without_person);
     const double to_metres = 1.0 / ref.normalization.scale;
-    const torch::Tensor cam_from_world =  // (3,3); Eigen is column-major
-        torch::from_blob(const_cast<float*>(ref.camera.cam_from_world_rotation.data()), {3, 3}, torch::kFloat32).t().clone();
+    const torch::Tensor cam_from_world = render::cam_from_world_rotations({ref.camera}, 1, torch::kFloat32)[0];  // (3,3)
     const auto errors = [&](const torch::Tensor& joints, const torch::Tensor& vertices) {
       MotionErrors e = motion_errors(joints * to_metres, gt_joints * to_metres, vertices * to_metres, gt_vertices * to_metres,
                                      seq.fps, 0, cam_from_world);

@@ -1,16 +1,9 @@
 #include "atu/fit/shading_term.h"
 
 #include "atu/render/interpolate.h"
+#include "atu/render/project.h"
 
 namespace atu::fit {
-namespace {
-
-torch::Tensor rotation_of(const render::Camera& camera) {  // (3,3) cam_from_world; Eigen is column-major
-  return torch::from_blob(const_cast<float*>(camera.cam_from_world_rotation.data()), {3, 3}, torch::kFloat32).t().clone();
-}
-
-}  // namespace
-
 torch::Tensor vertex_normals(const torch::Tensor& vertices, const torch::Tensor& faces) {
   const torch::Tensor i0 = faces.select(1, 0), i1 = faces.select(1, 1), i2 = faces.select(1, 2);
   const torch::Tensor v0 = vertices.index_select(1, i0), v1 = vertices.index_select(1, i1), v2 = vertices.index_select(1, i2);
@@ -22,7 +15,7 @@ torch::Tensor vertex_normals(const torch::Tensor& vertices, const torch::Tensor&
 
 LambertRender render_lambert(const torch::Tensor& vertices, const torch::Tensor& faces, const render::Camera& camera,
                              int height, int width, const render::ShadeOptions& shade) {
-  const torch::Tensor R = rotation_of(camera).to(vertices.scalar_type());
+  const torch::Tensor R = render::cam_from_world_rotations({camera}, 1, vertices.options())[0];  // (3,3)
   const torch::Tensor t = torch::tensor({camera.cam_from_world_translation.x(), camera.cam_from_world_translation.y(),
                                          camera.cam_from_world_translation.z()}).to(vertices.scalar_type());
   const torch::Tensor normals_in_cam = torch::matmul(vertex_normals(vertices, faces), R.t());  // (B,V,3)

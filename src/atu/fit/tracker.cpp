@@ -168,8 +168,7 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
   // the normalised frame; one scale, fitted on frame 0 (the registered body), brings them over.
   // Face points are left out: eleven points on the head would outweigh the neck's one joint.
   torch::Tensor observed_world, world_confidence;  // (T,33,3) normalised units, (T,33)
-  const torch::Tensor cam_rotation =  // (3,3) cam_from_world; Eigen is column-major
-      torch::from_blob(const_cast<float*>(obs.camera.cam_from_world_rotation.data()), {3, 3}, torch::kFloat32).t().clone();
+  const torch::Tensor cam_rotation = render::cam_from_world_rotations({obs.camera}, 1, torch::kFloat32)[0];  // (3,3)
   if (o.world_weight > 0 && obs.world_landmarks.defined()) {
     torch::NoGradGuard no_grad;
     torch::Tensor body_points = torch::ones({1, 33});
