@@ -27,6 +27,7 @@ void add_tracker_options(CLI::App* sub, fit::TrackerOptions& t) {
   sub->add_option("--batch", t.batch, "Consecutive frames per step")->check(CLI::Range(1, 256))->capture_default_str();
   sub->add_option("--lr", t.learning_rate, "Learning rate of the trajectory MLPs")->capture_default_str();
   sub->add_option("--per-frame-lr", t.per_frame_learning_rate, "Learning rate of per-frame parameters and offsets")->capture_default_str();
+  sub->add_option("--lr-end", t.learning_rate_end, "Learning rates fall along a cosine to this fraction at the last iteration (1: constant)")->check(CLI::Range(0.0, 1.0))->capture_default_str();
   sub->add_option("--gm-sigma", t.gm_sigma, "Geman-McClure scale of the landmark term, image heights")->capture_default_str();
   sub->add_option("--joint-weight", t.joint_weight, "Weight of the landmark term")->capture_default_str();
   sub->add_option("--world-weight", t.world_weight, "Weight of the 3D term on BlazePose's metric landmarks (0: off, as in the paper; try 1 with --landmark-model heavy)")->capture_default_str();
@@ -34,6 +35,7 @@ void add_tracker_options(CLI::App* sub, fit::TrackerOptions& t) {
   sub->add_option("--silhouette-weight", t.silhouette_weight, "Weight of the silhouette term")->capture_default_str();
   sub->add_option("--shading-weight", t.shading_weight, "Weight of the shading term: the mesh in the conditioning look against the frames' grey levels (0: off, as in the paper)")->capture_default_str();
   sub->add_option("--temporal-weight", t.temporal_weight, "Weight of the temporal term")->capture_default_str();
+  sub->add_option("--acceleration-weight", t.acceleration_weight, "Weight of the second differences of 3D joints and translation, per (1/30 s)^2 (0: off, as in the paper)")->capture_default_str();
   sub->add_option("--bending-weight", t.bending_weight, "Weight of the extreme-bending term")->capture_default_str();
   sub->add_option("--pose-weight", t.pose_weight, "Weight of the pose prior term")->capture_default_str();
   sub->add_option("--limit-weight", t.limit_weight, "Weight of the joint-angle limits")->capture_default_str();
@@ -107,7 +109,7 @@ void add_track_commands(CLI::App& app, Commands& commands) {
                   "clips, tracked from their rest mesh; MPJPE, PA-MPJPE, PVE, acceleration error and seconds per method");
   tr->add_option("--sequences", b->sequences, "Sequence definition JSON (default: the built-in version 1 set)");
   tr->add_flag("--print-sequences", b->print_sequences, "Print the built-in sequence definition and exit");
-  tr->add_option("--methods", b->bench.methods, "atu, per_frame, per_frame_smoothed, no_temporal, no_bending, no_pose_prior, "
+  tr->add_option("--methods", b->bench.methods, "atu, per_frame, per_frame_smoothed, no_temporal (no first or second differences), no_acceleration, no_bending, no_pose_prior, "
                  "no_world, no_shading, opt_parameters")->capture_default_str();
   tr->add_option("--max-frames", b->bench.max_frames, "Cut every sequence to this many frames (quick runs)");
   tr->add_option("--width", b->bench.width, "Video and working width")->capture_default_str();

@@ -111,10 +111,14 @@ fit::TrackerOptions method_options(const std::string& method, const fit::Tracker
   if (method == "per_frame" || method == "per_frame_smoothed") {
     o.trajectory.kind = fit::TrajectoryKind::kPerFrame;
     o.temporal_weight = 0;
+    o.acceleration_weight = 0;
   } else if (method == "opt_parameters") {
     o.trajectory.kind = fit::TrajectoryKind::kPerFrame;
-  } else if (method == "no_temporal") {
+  } else if (method == "no_temporal") {  // no temporal regularisation at all (first and second differences)
     o.temporal_weight = 0;
+    o.acceleration_weight = 0;
+  } else if (method == "no_acceleration") {
+    o.acceleration_weight = 0;
   } else if (method == "no_bending") {
     o.bending_weight = 0;
   } else if (method == "no_pose_prior") {
@@ -125,7 +129,7 @@ fit::TrackerOptions method_options(const std::string& method, const fit::Tracker
     o.shading_weight = 0;
   } else {
     fail(ErrorCode::kBadValue, kStage, "", "unknown method '{}' (atu, per_frame, per_frame_smoothed, no_temporal, "
-         "no_bending, no_pose_prior, no_world, no_shading, opt_parameters)", method);
+         "no_acceleration, no_bending, no_pose_prior, no_world, no_shading, opt_parameters)", method);
   }
   return o;
 }

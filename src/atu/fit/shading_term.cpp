@@ -45,7 +45,11 @@ torch::Tensor shading_loss(const torch::Tensor& vertices, const torch::Tensor& f
                            const torch::Tensor& observed_intensity, const torch::Tensor& observed_silhouette,
                            const ShadingTermOptions& o) {
   const int height = static_cast<int>(observed_intensity.size(1)), width = static_cast<int>(observed_intensity.size(2));
-  const LambertRender r = render_lambert(vertices, faces, camera, height, width, o.shade);
+  return shading_loss(render_lambert(vertices, faces, camera, height, width, o.shade), observed_intensity, observed_silhouette, o);
+}
+
+torch::Tensor shading_loss(const LambertRender& r, const torch::Tensor& observed_intensity,
+                           const torch::Tensor& observed_silhouette, const ShadingTermOptions& o) {
   const torch::Tensor valid = (r.mask & (observed_silhouette > o.interior)).to(r.intensity.scalar_type());  // (B,h,w)
   const torch::Tensor count = valid.sum({1, 2});                                                            // (B)
   torch::Tensor predicted = r.intensity;

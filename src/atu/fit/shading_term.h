@@ -31,7 +31,7 @@ torch::Tensor vertex_normals(const torch::Tensor& vertices, const torch::Tensor&
 
 struct LambertRender {
   torch::Tensor intensity;  // (B,h,w) grey in [0,1], 0 where empty
-  torch::Tensor mask;       // (B,h,w) bool: covered pixels
+  torch::Tensor mask;       // (B,h,w) bool: covered pixels (render::render_mask's, from the same rasterizer)
 };
 
 // The conditioning look without antialiasing: smooth normals, two-sided (a face seen from
@@ -45,5 +45,10 @@ LambertRender render_lambert(const torch::Tensor& vertices, const torch::Tensor&
 torch::Tensor shading_loss(const torch::Tensor& vertices, const torch::Tensor& faces, const render::Camera& camera,
                            const torch::Tensor& observed_intensity, const torch::Tensor& observed_silhouette,
                            const ShadingTermOptions& options = {});
+
+// The same on a render made beforehand with options.shade (the tracker shares its raster with
+// the silhouette term's debiasing).
+torch::Tensor shading_loss(const LambertRender& render, const torch::Tensor& observed_intensity,
+                           const torch::Tensor& observed_silhouette, const ShadingTermOptions& options = {});
 
 }  // namespace atu::fit

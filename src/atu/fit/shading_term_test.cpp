@@ -72,6 +72,8 @@ TEST(ShadingTerm, LambertRenderMatchesTheConditioningRenderAndIsTwoSided) {
   // The reference rounds to 8 bits.
   EXPECT_LT(((r.intensity - reference).abs() * covered).max().item<double>(), 1.5 / 255);
   EXPECT_LT(((reference - 1.0).abs() * (1 - covered)).max().item<double>(), 1e-6);  // white where empty
+  // The tracker uses the mask as the silhouette term's hard render.
+  EXPECT_TRUE(r.mask[0].equal(grey_of(render::render_mask(sphere.vertices, sphere.faces, camera))[0] > 0.5));
   // Inside out (faces flipped): the same image.
   MatX3i flipped = sphere.faces;
   flipped.col(1).swap(flipped.col(2));

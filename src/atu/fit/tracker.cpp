@@ -17,8 +17,9 @@ namespace {
 
 constexpr const char* kStage = "tracking";
 const char* const kTerms[] = {"joints",     "silhouette", "features", "temporal", "bending",
-                              "pose_prior", "arap",       "offsets",  "limits",   "world", "shading"};
-constexpr int kTermCount = 11;
+                              "pose_prior", "arap",       "offsets",  "limits",   "world", "shading",
+                              "acceleration"};
+constexpr int kTermCount = 12;
 constexpr int64_t kLeftHip = 23, kRightHip = 24, kFirstBodyLandmark = 11;  // BlazePose indices
 
 torch::Tensor faces_of(const MatX3i& f) {
@@ -135,6 +136,16 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
     groups.emplace_back(std::vector<torch::Tensor>{offsets}, std::make_unique<torch::optim::AdamOptions>(o.per_frame_learning_rate));
   }
   torch::optim::Adam adam(std::move(groups), torch::optim::AdamOptions(trajectory_lr));
+  std::vector<double> base_rates;
+  for (auto& group : adam.param_groups()) base_rates.push_back(static_cast<torch::optim::AdamOptions&>(group.options()).lr());
+  // The schedule is a function of the iteration alone, so a resumed run follows it too.
+  const auto set_learning_rates = [&](int iteration) {
+    const double progress = o.iterations > 1 ? static_cast<double>(iteration) / (o.iterations - 1) : 1.0;
+    const double factor = o.learning_rate_end + (1 - o.learning_rate_end) * 0.5 * (1 + std::cos(M_PI * progress));
+    for (size_t g = 0; g < base_rates.size(); ++g) {
+      static_cast<torch::optim::AdamOptions&>(adam.param_groups()[g].options()).lr(base_rates[g] * factor);
+    }
+  };
 
   const torch::Tensor faces = faces_of(mesh_faces);
   const int sil_h = static_cast<int>(obs.silhouettes.size(1)), sil_w = static_cast<int>(obs.silhouettes.size(2));
@@ -272,6 +283,7 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
       break;
     }
     const torch::Tensor frames = batch_frames(T, o.batch, o.seed, it);
+    if (o.learning_rate_end != 1.0) set_learning_rates(it);
     const int64_t B = frames.size(0);
     std::array<torch::Tensor, kTermCount> terms;
     Deformer::State s;
@@ -294,6 +306,13 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
                                                            world_confidence.index_select(0, frames), kLeftHip, kRightHip,
                                                            o.world_sigma);
     }
+    // The shading term's raster also gives the silhouette term's hard mask.
+    const bool shading = o.shading_weight > 0 && obs.intensity.defined();
+    LambertRender lambert;
+    if (shading) {
+      ScopedTimer timer(result.timings, "term shading (render)");
+      lambert = render_lambert(s.mesh, faces, sil_camera, sil_h, sil_w, o.shading.shade);
+    }
     {
       ScopedTimer timer(result.timings, "term silhouette");
       torch::Tensor alpha = render::soft_silhouette(s.mesh, faces, {sil_camera}, sil_h, sil_w, o.silhouette);
@@ -302,9 +321,12 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
         // outside it), and BCE against a hard mask then shrinks the body (measured: a still
         // video drifted 0.4 body heights away from the camera in 20 steps). The value is made
         // the hard render of the same mesh; the gradient stays the soft one's.
-        torch::Tensor hard = torch::zeros_like(alpha);
-        {
+        torch::Tensor hard;
+        if (shading) {
+          hard = lambert.mask.to(alpha.scalar_type());
+        } else {
           torch::NoGradGuard no_grad;
+          hard = torch::zeros_like(alpha);
           for (int64_t b = 0; b < B; ++b) {
             const torch::Tensor v = s.mesh[b].detach().contiguous();
             const Image mask = render::render_mask(Eigen::Map<const MatX3f>(v.data_ptr<float>(), v.size(0), 3), mesh_faces, sil_camera);
@@ -318,9 +340,9 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
       }
       terms[1] = o.silhouette_weight * silhouette_bce(alpha, obs.silhouettes.index_select(0, frames));
     }
-    if (o.shading_weight > 0 && obs.intensity.defined()) {
+    if (shading) {
       ScopedTimer timer(result.timings, "term shading");
-      terms[10] = o.shading_weight * shading_loss(s.mesh, faces, sil_camera, obs.intensity.index_select(0, frames),
+      terms[10] = o.shading_weight * shading_loss(lambert, obs.intensity.index_select(0, frames),
                                                   obs.silhouettes.index_select(0, frames), o.shading);
     }
     if (features && o.feature_weight > 0) {
@@ -331,6 +353,13 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
       ScopedTimer timer(result.timings, "term temporal");
       terms[3] = o.temporal_weight * (temporal_difference(s.translation) + temporal_difference(s.rotation) +
                                       temporal_difference(s.pose) + temporal_difference(model.smpl_joints(s.body)));
+    }
+    if (o.acceleration_weight > 0) {
+      ScopedTimer timer(result.timings, "term acceleration");
+      // Per (1/30 s)^2, so that a weight means the same physical acceleration at any frame rate.
+      const double per_30fps = std::pow(obs.fps / 30.0, 2);
+      terms[11] = o.acceleration_weight * (temporal_acceleration(model.smpl_joints(s.body) * per_30fps) +
+                                           temporal_acceleration(s.translation * per_30fps));
     }
     if (o.bending_weight > 0) {
       ScopedTimer timer(result.timings, "term bending");

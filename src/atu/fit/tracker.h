@@ -12,6 +12,7 @@
 //       conditioning look vs the frames', inside the silhouettes; not in the paper)
 //     + w_phi L_phi (dense features, pluggable, off by default)
 //     + w_temp L_temp (first differences of T, R, theta and 3D joints within a batch)
+//     + w_acc L_acc (second differences of 3D joints and T within a batch; not in the paper)
 //     + w_bend L_ex.ben. + w_theta L_theta (prior latent norm, or |theta - theta_0|^2)
 //     + w_limit L_limits (joint-angle limits, as in registration)
 //     + w_arap ARAP(D(S)) + w_offset |Delta|^2
@@ -65,6 +66,9 @@ struct TrackerOptions {
   int batch = 8;                 // consecutive frames per step
   double learning_rate = 1e-2;   // for the MLPs (the paper's 1e-3 needs its 4000 iterations)
   double per_frame_learning_rate = 3e-3;  // for TrajectoryKind::kPerFrame and the offsets (1e-2 drifts)
+  // Every learning rate follows a cosine from 1 to this fraction over `iterations` (1:
+  // constant); with 0.1 the benchmark's MPJPE fell from 0.089 to 0.078 m (README, Tracking).
+  double learning_rate_end = 0.1;
   bool offsets = false;           // per-vertex offsets Delta_t with ARAP (the paper's; ARAP doubles a step's time)
   double joint_weight = 1.0;
   // BlazePose's metric 3D landmarks, a depth cue the 2D term lacks; off by default: their
@@ -79,6 +83,11 @@ struct TrackerOptions {
   ShadingTermOptions shading;
   double feature_weight = 0.0;
   double temporal_weight = 0.1;
+  // Second differences of the 3D joints and the translation within a batch, scaled to 30 fps
+  // (not in the paper): the encoding reaches the frame rate's Nyquist frequency, so the MLPs
+  // can follow the landmarks' jitter. 100 took the benchmark's acceleration error from 14.7
+  // to 6.2 m/s^2 and MPJPE from 0.078 to 0.064 m (README, Tracking).
+  double acceleration_weight = 100.0;
   double bending_weight = 1e-3;
   double pose_weight = 1e-3;
   double limit_weight = 1e-2;    // joint-angle limits (as in registration)

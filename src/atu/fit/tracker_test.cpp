@@ -29,7 +29,7 @@ torch::Tensor normalise(const torch::Tensor& x, const geometry::Normalization& n
 }
 
 // A short synthetic sequence: the default body plays 8 frames of CMU 01_01 (local joint
-// rotations, 10 fps) in place, seen from 60 degrees to its left at 96x160; observations are the exact
+// rotations, 10 fps unless asked) in place, seen from 60 degrees to its left at 96x160; observations are the exact
 // projected landmarks and rendered masks, the registration the exact rest pose.
 struct Sequence {
   body::BodyModel model{body::default_body()};
@@ -41,7 +41,7 @@ struct Sequence {
   torch::Tensor gt_joints;  // (T,24,3) normalised
 };
 
-std::unique_ptr<Sequence> make_sequence() {
+std::unique_ptr<Sequence> make_sequence(double fps = 10) {
   const fs::path clip = atu::testing::assimp_models_dir() / "BVH" / "01_01.bvh";
   if (!fs::exists(clip)) return nullptr;
   configure_runtime();  // single-threaded OpenBLAS, as the atu executable runs
@@ -49,9 +49,9 @@ std::unique_ptr<Sequence> make_sequence() {
   torch::NoGradGuard no_grad;
   const body::BodyModel& model = s->model;
   body::RetargetOptions retarget;
-  retarget.fps = 10;
+  retarget.fps = fps;
   retarget.start_s = 1.5;
-  retarget.duration_s = 0.8;
+  retarget.duration_s = 8 / fps;
   const body::BodyMotion motion = body::retarget_bvh(io::read_bvh(clip), model.data(), retarget);
   const int T = motion.num_frames();
   torch::Tensor pose = motion.pose.clone();
@@ -78,7 +78,7 @@ std::unique_ptr<Sequence> make_sequence() {
   settings.height = 160;
   settings.azimuth_deg = 60;  // the jump's arm swing is mostly in depth from the front
   s->obs.camera = render::make_camera(s->rest, settings);
-  s->obs.fps = 10;
+  s->obs.fps = fps;
   const torch::Tensor lm = normalise(model.blazepose_landmarks(gt), s->norm);
   const torch::Tensor px = render::project_vertices(lm, {s->obs.camera}).pixels;
   s->obs.landmarks = torch::cat({px, torch::ones({T, 33, 1})}, 2).contiguous();
@@ -178,6 +178,41 @@ TEST(Tracker, ShadingResolvesDepthThatTwoDimensionsLeaveOpen) {
   bad.intensity = s->obs.intensity.slice(1, 0, 40).contiguous();
   o.iterations = 1;
   EXPECT_THROW(track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, bad, nullptr, o), Error);
+}
+
+// Acceleration error as the benchmark computes it (second differences of pelvis-relative
+// joints), in normalised units per frame^2, from frame 1 on (frame 0 is the rest pose, the
+// clip starts at frame 1).
+double acceleration_error(const torch::Tensor& joints, const torch::Tensor& gt) {
+  const auto acc = [](const torch::Tensor& j) {
+    const torch::Tensor x = (j - j.select(1, 0).unsqueeze(1)).slice(0, 1);
+    return x.slice(0, 2) - 2 * x.slice(0, 1, -1) + x.slice(0, 0, -2);
+  };
+  return (acc(joints) - acc(gt)).norm(2, -1).mean().item<double>();
+}
+
+// At 30 fps, with landmarks that jitter as a detector's do (4 px per frame at 96x160), the
+// term keeps the track from following the noise.
+TEST(Tracker, AccelerationTermLowersTheJitterOfTheTrack) {
+  auto s = make_sequence(30);
+  if (!s) GTEST_SKIP() << "assimp-testmodels not installed";
+  torch::manual_seed(7);
+  s->obs.landmarks.slice(2, 0, 2).add_(4.0 * torch::randn({s->obs.frames(), 33, 2}));
+  TrackerOptions o = quick_options();
+  o.acceleration_weight = 0.0;
+  const TrackingResult plain = track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, s->obs, nullptr, o);
+  o.acceleration_weight = 100.0;
+  const TrackingResult smooth = track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, s->obs, nullptr, o);
+  const double jitter_without = acceleration_error(plain.body_joints, s->gt_joints);
+  const double jitter_with = acceleration_error(smooth.body_joints, s->gt_joints);
+  const double without = mpjpe(plain.body_joints, s->gt_joints), with = mpjpe(smooth.body_joints, s->gt_joints);
+  std::printf("acceleration error (normalised units / frame^2): %.4f without the term, %.4f with; MPJPE %.4f, %.4f\n",
+              jitter_without, jitter_with, without, with);
+  EXPECT_LT(jitter_with, 0.8 * jitter_without);
+  EXPECT_LT(with, 1.1 * without);
+  EXPECT_EQ(smooth.log.back().terms[11].first, "acceleration");
+  EXPECT_GT(smooth.log.back().terms[11].second, 0.0);
+  EXPECT_TRUE(smooth.timings.entries().count("term acceleration"));
 }
 
 TEST(Tracker, ResumedRunEndsLikeAnUninterruptedOne) {

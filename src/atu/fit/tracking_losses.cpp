@@ -37,6 +37,11 @@ torch::Tensor temporal_difference(const torch::Tensor& x) {
   return (x.slice(0, 1) - x.slice(0, 0, -1)).pow(2).mean();
 }
 
+torch::Tensor temporal_acceleration(const torch::Tensor& x) {
+  if (x.size(0) < 3) return (x * 0).sum();
+  return (x.slice(0, 2) - 2 * x.slice(0, 1, -1) + x.slice(0, 0, -2)).pow(2).mean();
+}
+
 torch::Tensor polar_rotation(const torch::Tensor& m, int iterations) {
   torch::Tensor x = m / m.pow(2).sum({-2, -1}, true).sqrt().clamp_min(1e-12) * std::sqrt(3.0);
   for (int it = 0; it < iterations; ++it) {

@@ -31,6 +31,10 @@ torch::Tensor silhouette_bce(const torch::Tensor& alpha, const torch::Tensor& ta
 // (eq. temporal_reg); zero for a single frame.
 torch::Tensor temporal_difference(const torch::Tensor& x);
 
+// Mean squared second difference along dim 0 (x_{t+1} - 2 x_t + x_{t-1}) of a sequence x
+// (T,...) of consecutive frames; zero for fewer than three frames.
+torch::Tensor temporal_acceleration(const torch::Tensor& x);
+
 // As-rigid-as-possible energy of deformed (B,V,3) against rest (V,3) over edges (E,2):
 // mean over directed edges of |e'_ij - R_i e_ij|^2, R_i the best rotation of vertex i's
 // one-ring (local step, computed without gradient by a polar decomposition).

@@ -65,6 +65,9 @@ TEST(TrackingLosses, SilhouetteBceAndTemporal) {
   const torch::Tensor x = torch::tensor({0.0f, 1.0f, 3.0f}).view({3, 1});
   EXPECT_NEAR(temporal_difference(x).item<double>(), (1.0 + 4.0) / 2, 1e-6);
   EXPECT_EQ(temporal_difference(x.slice(0, 0, 1)).item<double>(), 0.0);
+  EXPECT_NEAR(temporal_acceleration(x).item<double>(), 1.0, 1e-6);  // (3 - 2 + 0)^2
+  EXPECT_EQ(temporal_acceleration(torch::arange(5, torch::kFloat32) * 0.3).item<double>(), 0.0);  // constant speed is free
+  EXPECT_EQ(temporal_acceleration(x.slice(0, 0, 2)).item<double>(), 0.0);
 }
 
 TEST(TrackingLosses, PolarRotationRecoversTheRotationOfAStretch) {
