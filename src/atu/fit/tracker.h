@@ -67,7 +67,7 @@ struct TrackerOptions {
   double learning_rate = 1e-2;   // for the MLPs (the paper's 1e-3 needs its 4000 iterations)
   double per_frame_learning_rate = 3e-3;  // for TrajectoryKind::kPerFrame and the offsets (1e-2 drifts)
   // Every learning rate follows a cosine from 1 to this fraction over `iterations` (1:
-  // constant); with 0.1 the benchmark's MPJPE fell from 0.089 to 0.078 m (README, Tracking).
+  // constant); with 0.1 the development set's MPJPE fell from 0.089 to 0.078 m (README, Tracking).
   double learning_rate_end = 0.1;
   bool offsets = false;           // per-vertex offsets Delta_t with ARAP (the paper's; ARAP doubles a step's time)
   double joint_weight = 1.0;
@@ -85,7 +85,7 @@ struct TrackerOptions {
   double temporal_weight = 0.1;
   // Second differences of the 3D joints and the translation within a batch, scaled to 30 fps
   // (not in the paper): the encoding reaches the frame rate's Nyquist frequency, so the MLPs
-  // can follow the landmarks' jitter. 100 took the benchmark's acceleration error from 14.7
+  // can follow the landmarks' jitter. 100 took the development set's acceleration error from 14.7
   // to 6.2 m/s^2 and MPJPE from 0.078 to 0.064 m (README, Tracking).
   double acceleration_weight = 100.0;
   double bending_weight = 1e-3;
