@@ -349,17 +349,20 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
       ScopedTimer timer(result.timings, "term features");
       terms[2] = o.feature_weight * features(frames, s.mesh);
     }
+    torch::Tensor joints;  // (B,24,3), for both temporal terms
+    if (o.temporal_weight > 0 || o.acceleration_weight > 0) joints = model.smpl_joints(s.body);
     if (o.temporal_weight > 0) {
       ScopedTimer timer(result.timings, "term temporal");
       terms[3] = o.temporal_weight * (temporal_difference(s.translation) + temporal_difference(s.rotation) +
-                                      temporal_difference(s.pose) + temporal_difference(model.smpl_joints(s.body)));
+                                      temporal_difference(s.pose) + temporal_difference(joints));
     }
     if (o.acceleration_weight > 0) {
       ScopedTimer timer(result.timings, "term acceleration");
-      // Per (1/30 s)^2, so that a weight means the same physical acceleration at any frame rate.
-      const double per_30fps = std::pow(obs.fps / 30.0, 2);
-      terms[11] = o.acceleration_weight * (temporal_acceleration(model.smpl_joints(s.body) * per_30fps) +
-                                           temporal_acceleration(s.translation * per_30fps));
+      // Second differences per (1/30 s)^2, so that a weight means the same physical
+      // acceleration at any frame rate; the loss squares them.
+      const double per_30fps_squared = std::pow(obs.fps / 30.0, 4);
+      terms[11] = o.acceleration_weight * per_30fps_squared *
+                  (temporal_acceleration(joints) + temporal_acceleration(s.translation));
     }
     if (o.bending_weight > 0) {
       ScopedTimer timer(result.timings, "term bending");

@@ -77,8 +77,8 @@ struct TrackerOptions {
   double world_sigma = 0.1;       // Geman-McClure scale of that term, body heights
   double silhouette_weight = 1.0;
   // The frames' shading against the mesh's in the conditioning look (fit/shading_term.h);
-  // on by default: it cut the depth part of the joint error on the benchmark's walk from
-  // 0.096 to 0.057 m (README, Tracking).
+  // on by default: without it the development set's walk has MPJPE 0.080 m instead of
+  // 0.050 m (README, Tracking, ablations).
   double shading_weight = 1.0;
   ShadingTermOptions shading;
   double feature_weight = 0.0;
