@@ -570,11 +570,21 @@ TEST(Cli, BenchTrackingRunsATinySequenceAndSavesItsTracks) {
   const auto dir = testing::fresh_temp_dir("cli_bench_tracking");
   write_file_atomic(dir / "seq.json",
                     R"({"sequences": [{"name": "tiny", "clip": "debian:01_01.bvh", "start_s": 1.0, "shape_seed": 3}]})", "test");
-  const CommandResult r = run_atu("bench tracking --sequences " + (dir / "seq.json").string() + " --max-frames 4 --iterations 3 "
-                                  "--width 96 --height 160 --methods atu --methods no_shading --json " + (dir / "b.json").string() +
-                                  " --save-tracks " + (dir / "tracks").string(), dir);
+  // A small prior for the default body, given by model name as for a two-model set.
+  const std::string prior = (dir / "prior.npz").string();
+  const CommandResult t = run_atu("prior train --bvh " + (testing::assimp_models_dir() / "BVH" / "01_01.bvh").string() +
+                                      " --steps 20 --neurons 32 -o " + prior, dir);
+  ASSERT_EQ(t.status, 0) << t.err;
+  const std::string bench = "bench tracking --sequences " + (dir / "seq.json").string() + " --max-frames 4 --iterations 3 "
+                            "--width 96 --height 160 ";
+  const CommandResult misspelt = run_atu(bench + "--prior makehumen=" + prior, dir);
+  EXPECT_NE(misspelt.status, 0);
+  EXPECT_NE(last_line(misspelt.err).find("'makehumen', which no sequence uses"), std::string::npos) << misspelt.err;
+  const CommandResult r = run_atu(bench + "--prior default=" + prior + " --methods atu --methods no_shading --json " +
+                                      (dir / "b.json").string() + " --save-tracks " + (dir / "tracks").string(), dir);
   ASSERT_EQ(r.status, 0) << r.err;
   const nlohmann::json j = nlohmann::json::parse(read_file(dir / "b.json", "test"));
+  EXPECT_EQ(j["priors"]["default"], prior);
   for (const char* method : {"atu", "no_shading"}) {
     const nlohmann::json& m = j["methods"][method];
     EXPECT_TRUE(std::isfinite(m["mpjpe"].get<double>())) << method;

@@ -98,7 +98,8 @@ void add_track_commands(CLI::App& app, Commands& commands) {
 
   CLI::App* bench = app.get_subcommand("bench");
   struct BenchOptions {
-    std::string sequences, json, prior;
+    std::string sequences, json;
+    std::vector<std::string> priors;  // "P" (every model) or "MODEL=P"
     bool print_sequences = false;
     eval::TrackingBenchmarkOptions bench;
   };
@@ -115,7 +116,8 @@ void add_track_commands(CLI::App& app, Commands& commands) {
   tr->add_option("--width", b->bench.width, "Video and working width")->capture_default_str();
   tr->add_option("--height", b->bench.height, "Video and working height")->capture_default_str();
   tr->add_option("--shared", b->bench.shared_dir, "The shared data folder (default: $ATU_SHARED_DATA or ../shared/data)");
-  tr->add_option("--prior", b->prior, "Pose prior .npz");
+  tr->add_option("--prior", b->priors, "Pose prior .npz for every sequence, or MODEL=P for one model's sequences "
+                 "(repeatable: --prior default=P --prior makehuman=Q)");
   tr->add_option("--json", b->json, "Also write the results as JSON");
   tr->add_option("--save-tracks", b->bench.tracks_dir, "Also write each sequence's tracked and ground-truth joints and "
                  "vertices to DIR/<sequence>_<method>.npz");
@@ -135,13 +137,29 @@ void add_track_commands(CLI::App& app, Commands& commands) {
       const char* env = std::getenv("ATU_SHARED_DATA");
       b->bench.shared_dir = env ? env : "../shared/data";
     }
-    std::unique_ptr<body::PosePrior> prior;
-    if (!b->prior.empty()) prior = std::make_unique<body::PosePrior>(body::load_pose_prior(b->prior));
-    b->bench.prior = prior.get();
+    std::vector<std::unique_ptr<body::PosePrior>> priors;
+    nlohmann::json prior_json = nlohmann::json::object();
+    b->bench.priors.clear();
+    for (const std::string& arg : b->priors) {
+      // A path may hold '=', so only a prefix without '/' names a model.
+      const size_t eq = arg.find('=');
+      const bool named = eq != std::string::npos && arg.substr(0, eq).find('/') == std::string::npos;
+      const std::string model = named ? arg.substr(0, eq) : "", path = named ? arg.substr(eq + 1) : arg;
+      if (b->bench.priors.count(model)) {
+        fail(ErrorCode::kBadValue, "bench tracking", path, "a second --prior for {}", model.empty() ? "every model" : "model " + model);
+      }
+      priors.push_back(std::make_unique<body::PosePrior>(body::load_pose_prior(path)));
+      b->bench.priors[model] = priors.back().get();
+      prior_json[model.empty() ? "*" : model] = path;
+    }
     vision::BlazePose pose;
     const eval::TrackingBenchmarkResult r = eval::run_tracking_benchmark(sequences, pose, b->bench);
     std::printf("%s", r.table().c_str());
-    if (!b->json.empty()) emit_json(r.to_json().dump(2), b->json);
+    if (!b->json.empty()) {
+      nlohmann::json j = r.to_json();
+      j["priors"] = prior_json;  // which prior served which model ("*": every model without its own)
+      emit_json(j.dump(2), b->json);
+    }
   }});
 }
 

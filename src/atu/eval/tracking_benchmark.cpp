@@ -1,5 +1,6 @@
 #include "atu/eval/tracking_benchmark.h"
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <memory>
@@ -220,6 +221,12 @@ nlohmann::json TrackingBenchmarkResult::to_json() const {
           {"sequences", seq}};
 }
 
+const body::PosePrior* TrackingBenchmarkOptions::prior_for(const std::string& model) const {
+  auto it = priors.find(model);
+  if (it == priors.end()) it = priors.find("");
+  return it == priors.end() ? nullptr : it->second;
+}
+
 TrackingBenchmarkResult run_tracking_benchmark(const std::vector<TrackingSequence>& sequences, vision::BlazePose& pose,
                                                const TrackingBenchmarkOptions& options) {
   TrackingBenchmarkResult result;
@@ -234,15 +241,28 @@ TrackingBenchmarkResult run_tracking_benchmark(const std::vector<TrackingSequenc
   for (const TrackingSequence& seq : sequences) {
     auto& slot = models[spec_of(seq)];
     if (!slot) slot = std::make_unique<body::BodyModel>(body::load_body_model(spec_of(seq)));
-    if (options.prior) options.prior->model_joints(slot->data());  // throws naming the missing joint
+    if (const body::PosePrior* prior = options.prior_for(seq.model)) {
+      try {
+        prior->model_joints(slot->data());
+      } catch (const Error& e) {
+        fail(ErrorCode::kUnsupported, kStage, seq.name, "the prior given for model {} does not fit it: {}", seq.model, e.message());
+      }
+    }
     const std::filesystem::path clip = clip_path(seq.clip, options.debian_models_dir, options.shared_dir);
     if (!std::filesystem::exists(clip)) fail(ErrorCode::kNotFound, kStage, clip.string(), "sequence {}: clip not found", seq.name);
+  }
+  for (const auto& [model_name, prior] : options.priors) {  // a misspelt model would silently get none
+    const bool used = model_name.empty() || std::any_of(sequences.begin(), sequences.end(), [&](const TrackingSequence& s) {
+                        return s.model == model_name;
+                      });
+    if (!used) fail(ErrorCode::kBadValue, kStage, "", "a prior is given for model '{}', which no sequence uses", model_name);
   }
   vision::BlazePoseOptions video_pose_options;
   video_pose_options.model = options.landmark_model;
   vision::BlazePose video_pose(video_pose_options);
   for (const TrackingSequence& seq : sequences) {
     const body::BodyModel& model = *models[spec_of(seq)];
+    const body::PosePrior* prior = options.prior_for(seq.model);
     const std::filesystem::path clip = clip_path(seq.clip, options.debian_models_dir, options.shared_dir);
     body::RetargetOptions retarget;
     retarget.fps = seq.fps;
@@ -277,7 +297,7 @@ TrackingBenchmarkResult run_tracking_benchmark(const std::vector<TrackingSequenc
     const MatX3i& faces = model.data().faces;
     Stopwatch watch;
     const vision::MultiViewLandmarks landmarks = vision::triangulate_mesh_landmarks(input, faces, pose);
-    const fit::Registration registration = fit::register_body(model, input, landmarks, options.prior);
+    const fit::Registration registration = fit::register_body(model, input, landmarks, prior);
     const fit::Binding binding = fit::bind_mesh(input, faces, registration.body_vertices, faces);
     result.registration_seconds.push_back(watch.seconds());
     watch.reset();
@@ -316,7 +336,7 @@ TrackingBenchmarkResult run_tracking_benchmark(const std::vector<TrackingSequenc
       if (it != done.end()) return it->second;
       spdlog::info("bench tracking: {} / {}", seq.name, method);
       Stopwatch w;
-      fit::TrackingResult r = fit::track(model, registration, binding, input, faces, obs, options.prior,
+      fit::TrackingResult r = fit::track(model, registration, binding, input, faces, obs, prior,
                                          method_options(method, options.tracker));
       seconds[method] = w.seconds();
       return done.emplace(method, std::move(r)).first->second;

@@ -6,11 +6,13 @@
 // Methods: "atu" (trajectory MLPs, every term), "per_frame" (SMPLify-style: the same data
 // terms on per-frame parameters, no temporal term), "per_frame_smoothed" (its output joints
 // and vertices through a Gaussian filter, sigma 2 frames), and the ablations
-// "no_temporal", "no_bending", "no_pose_prior", "no_world" (without the 3D-landmark term atu
-// adds to the paper's), "opt_parameters" (per-frame parameters with the temporal term).
+// "no_temporal" (neither temporal term), "no_acceleration", "no_bending", "no_pose_prior",
+// "no_shading", "no_world" (without the opt-in 3D-landmark term), "opt_parameters"
+// (per-frame parameters with the temporal terms).
 #pragma once
 
 #include <filesystem>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -43,7 +45,10 @@ struct TrackingBenchmarkOptions {
   int max_frames = -1;            // testing: cut every sequence
   fit::TrackerOptions tracker;    // for "atu"; the others change it as their names say
   std::string landmark_model = "full";  // BlazePose on the videos (as atu animate); registration uses the one passed
-  const body::PosePrior* prior = nullptr;
+  // Pose priors by the sequences' model name ("default", "makehuman"); the key "" serves
+  // every model without a prior of its own. A prior must know its model's joints.
+  std::map<std::string, const body::PosePrior*> priors;
+  const body::PosePrior* prior_for(const std::string& model) const;  // nullptr: none
   std::filesystem::path shared_dir;  // ../shared/data (for "shared:" clips and makehuman)
   std::filesystem::path debian_models_dir = "/usr/share/assimp/models";  // assimp-testmodels ("debian:" clips)
   // When set, each sequence's tracked and ground-truth joints and vertices (metres, the
