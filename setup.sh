@@ -7,7 +7,8 @@
 # Idempotent and fast when nothing is missing: packages are checked with dpkg-query, the
 # BlazePose models (npm @mediapipe/pose, pinned, checked by SHA-256) are fetched once into
 # $ATU_DATA_DIR/models (default ~/.local/share/atu/models), and the build is incremental
-# (ccache). Needs root or sudo only when packages are missing.
+# (ccache); a build also trains the default body's pose prior once into
+# $ATU_DATA_DIR/models. Needs root or sudo only when packages are missing.
 set -euo pipefail
 cd "$(dirname "$0")"
 
@@ -97,4 +98,16 @@ if [ "$build" -eq 1 ]; then
   cmake --preset release >/dev/null
   cmake --build --preset release
   echo "setup.sh: built build/release/atu"
+  # The open pose prior for the default body, trained once (about 2 minutes on 2 cores) on
+  # Debian's CMU clips; the commands that fit a body use it unless given --prior.
+  prior="$data_dir/models/pose-prior-default-v1.npz"
+  if [ ! -f "$prior" ]; then
+    echo "setup.sh: training the pose prior for the default body into $prior"
+    mkdir -p "$(dirname "$prior")"
+    if build/release/atu prior train --model default -o "$prior.partial.npz" --json "$prior.json"; then
+      mv "$prior.partial.npz" "$prior"
+    else
+      echo "setup.sh: warning: training the pose prior failed; atu runs without one unless given --prior" >&2
+    fi
+  fi
 fi

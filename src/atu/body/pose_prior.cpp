@@ -10,6 +10,7 @@
 #include "atu/body/rotation.h"
 #include "atu/core/error.h"
 #include "atu/core/log.h"
+#include "atu/core/paths.h"
 #include "atu/core/progress.h"
 #include "atu/io/bvh.h"
 #include "atu/io/npy.h"
@@ -161,6 +162,12 @@ void save_pose_prior(const std::filesystem::path& path, const PosePrior& prior) 
   npz["atu_latent"] = io::make_array({}, std::vector<int32_t>{prior.latent_size()});
   for (const auto& [k, v] : prior.metadata) npz["atu_meta_" + k] = io::make_text(v);
   io::write_npz(path, npz);
+}
+
+std::filesystem::path installed_pose_prior(const std::string& model_spec) {
+  if (model_spec != "default") return {};
+  const std::filesystem::path path = data_dir() / "models" / "pose-prior-default-v1.npz";
+  return std::filesystem::exists(path) ? path : std::filesystem::path();
 }
 
 PosePrior load_pose_prior(const std::filesystem::path& path, const std::vector<std::string>* joint_names) {

@@ -66,6 +66,11 @@ class PosePrior {
 
 // Atomic, deterministic.
 void save_pose_prior(const std::filesystem::path& path, const PosePrior& prior);
+// The prior setup.sh trains for the built-in default body (`atu prior train` on Debian's
+// clips, the defaults): data_dir()/models/pose-prior-default-v1.npz. The commands that fit a
+// body use it when no --prior is given; empty when model_spec is not "default" or the file
+// is absent.
+std::filesystem::path installed_pose_prior(const std::string& model_spec);
 // Reads atu's priors and converted VPoser v2 weights (keys with or without "vp_model.").
 // A VPoser file has no joint names: it covers SMPL's body joints 1..21 (left_hip ... right_wrist),
 // unless `joint_names` says otherwise. Throws atu::Error naming the file and the key.

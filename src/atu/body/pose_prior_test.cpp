@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <numeric>
 #include <random>
 
@@ -170,6 +171,22 @@ TEST(PosePrior, BadFilesGetClearErrors) {
     EXPECT_NE(std::string(e.what()).find("bad.npz"), std::string::npos);
     EXPECT_NE(std::string(e.what()).find("encoder_net.8.mu.weight"), std::string::npos);
   }
+}
+
+
+TEST(PosePrior, InstalledPriorIsFoundForTheDefaultBodyOnly) {
+  const auto dir = atu::testing::fresh_temp_dir("prior_installed");
+  const char* before = std::getenv("ATU_DATA_DIR");
+  const std::string saved = before ? before : "";
+  ::setenv("ATU_DATA_DIR", dir.c_str(), 1);
+  EXPECT_TRUE(installed_pose_prior("default").empty());  // setup.sh has not trained it
+  std::filesystem::create_directories(dir / "models");
+  save_pose_prior(dir / "models" / "pose-prior-default-v1.npz", PosePrior({"a"}, 8, 4));
+  EXPECT_EQ(installed_pose_prior("default"), dir / "models" / "pose-prior-default-v1.npz");
+  EXPECT_TRUE(installed_pose_prior("makehuman").empty());  // its joints differ
+  EXPECT_TRUE(installed_pose_prior("smpl:/x/SMPL_NEUTRAL.npz").empty());
+  if (before) ::setenv("ATU_DATA_DIR", saved.c_str(), 1);
+  else ::unsetenv("ATU_DATA_DIR");
 }
 
 }  // namespace

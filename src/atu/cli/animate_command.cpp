@@ -15,9 +15,9 @@ namespace {
 namespace fs = std::filesystem;
 
 // Options shared by animate and demo.
-void add_pipeline_options(CLI::App* sub, pipeline::AnimateOptions& o, std::string& up) {
+void add_pipeline_options(CLI::App* sub, pipeline::AnimateOptions& o, std::string& up, std::string& prior) {
   sub->add_option("--model", o.model, "Body model spec (default, makehuman[:DIR], smpl:FILE.npz)")->capture_default_str();
-  sub->add_option("--prior", o.prior, "Pose prior .npz (atu prior train or VPoser v2) for registration and tracking");
+  sub->add_option("--prior", prior, "Pose prior .npz (atu prior train or VPoser v2); default: the one setup.sh installs for the default body; none: without (registration and tracking)");
   sub->add_option("--up", up, "Up axis of the mesh file (auto, x, y, z, -y, ...)")->capture_default_str();
   sub->add_option("--camera", o.camera, "View file (atu render --camera-out) for I_0 and tracking");
   sub->add_option("--width", o.width, "Width of I_0 and the generated video")->capture_default_str();
@@ -60,7 +60,7 @@ void print_summary(const pipeline::AnimateResult& r, const fs::path& dir) {
 void add_animate_command(CLI::App& app, Commands& commands) {
   struct Options {
     pipeline::AnimateOptions animate;
-    std::string mesh, up = "auto";
+    std::string mesh, up = "auto", prior;
   };
   auto o = std::make_shared<Options>();
   CLI::App* sub = app.add_subcommand(
@@ -77,10 +77,11 @@ void add_animate_command(CLI::App& app, Commands& commands) {
                   "{frames} {fps} {width} {height} {seed} {work_dir}");
   sub->add_option("--command-timeout", o->animate.command_timeout_s, "backend command: seconds before it is stopped")
       ->capture_default_str();
-  add_pipeline_options(sub, o->animate, o->up);
+  add_pipeline_options(sub, o->animate, o->up, o->prior);
   commands.push_back({sub, [o] {
     o->animate.mesh = o->mesh;
     o->animate.up = geometry::parse_up_axis(o->up);
+    o->animate.prior = resolve_prior_option(o->prior, o->animate.model);
     const pipeline::AnimateResult r = pipeline::animate(o->animate);
     print_summary(r, o->animate.output);
   }});
@@ -89,7 +90,7 @@ void add_animate_command(CLI::App& app, Commands& commands) {
 void add_demo_command(CLI::App& app, Commands& commands) {
   struct Options {
     pipeline::AnimateOptions animate;
-    std::string mesh, up = "auto";
+    std::string mesh, up = "auto", prior;
   };
   auto o = std::make_shared<Options>();
   o->animate.output = "atu-demo";
@@ -104,7 +105,7 @@ void add_demo_command(CLI::App& app, Commands& commands) {
   sub->add_option("-o,--output", o->animate.output, "Work directory")->capture_default_str();
   sub->add_option("--mesh", o->mesh, "Input mesh (default: the built-in default body)");
   sub->add_option("--prompt", o->animate.prompt, "The action (picks the built-in clip)")->capture_default_str();
-  add_pipeline_options(sub, o->animate, o->up);
+  add_pipeline_options(sub, o->animate, o->up, o->prior);
   commands.push_back({sub, [o] {
     const fs::path dir(o->animate.output);
     ensure_directory(dir, "demo");
@@ -116,6 +117,7 @@ void add_demo_command(CLI::App& app, Commands& commands) {
     }
     o->animate.mesh = mesh;
     o->animate.up = geometry::parse_up_axis(o->up);
+    o->animate.prior = resolve_prior_option(o->prior, o->animate.model);
     o->animate.backend = "mocap";
     const pipeline::AnimateResult r = pipeline::animate(o->animate);
     print_summary(r, dir);

@@ -237,6 +237,8 @@ TEST(Cli, DemoRunsTheWholePipelineAndPrintsTheTrackingError) {
   if (r.status != 0 && r.err.find("setup.sh") != std::string::npos) GTEST_SKIP() << "BlazePose models not installed";
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_NE(r.out.find("MPJPE"), std::string::npos) << r.out;
+  // It says which pose prior it used: setup.sh's for the default body, or none.
+  EXPECT_NE(r.err.find("pose prior: "), std::string::npos) << r.err;
   for (const char* f : {"first_frame.png", "prompt.txt", "animation.glb", "animation_skinned.glb", "motion.npz", "motion.bvh",
                         "preview.mp4", "evaluation.json", "summary.json"}) {
     EXPECT_TRUE(fs::exists(demo.dir / "out" / f)) << f;

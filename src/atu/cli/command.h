@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 
 #include <functional>
+#include <string>
 #include <vector>
 
 namespace atu::fit {
@@ -36,6 +37,11 @@ void add_animate_command(CLI::App& app, Commands& commands);
 
 // The tracker's options every command that tracks exposes (track_command.cpp).
 void add_tracker_options(CLI::App* sub, fit::TrackerOptions& options);
+
+// The --prior of a command that fits a body: "none" -> "" (no prior); "" -> the prior
+// setup.sh installed for the model (body::installed_pose_prior), logged, else ""; a path
+// stays as it is.
+std::string resolve_prior_option(const std::string& option, const std::string& model_spec);
 
 // Prints JSON to stdout, or writes it atomically when path is not empty.
 void emit_json(const std::string& text, const std::string& path);

@@ -43,6 +43,18 @@ void print_evaluation(const char* what, const body::PriorEvaluation& e) {
 
 }  // namespace
 
+std::string resolve_prior_option(const std::string& option, const std::string& model_spec) {
+  if (option == "none") return "";
+  if (!option.empty()) return option;
+  const std::filesystem::path installed = body::installed_pose_prior(model_spec);
+  if (installed.empty()) {
+    spdlog::info("pose prior: none (setup.sh installs one for the default body; --prior P gives one)");
+    return "";
+  }
+  spdlog::info("pose prior: {} (installed by setup.sh; --prior none runs without)", installed.string());
+  return installed.string();
+}
+
 void add_prior_commands(CLI::App& app, Commands& commands) {
   CLI::App* prior = app.add_subcommand("prior", "The open pose prior (a VPoser-style VAE): train, evaluate");
   prior->require_subcommand(1);

@@ -21,7 +21,7 @@ void add_register_command(CLI::App& app, Commands& commands) {
                   "bind the mesh to it");
   sub->add_option("mesh", o->mesh, "Humanoid mesh (any format atu render reads)")->required();
   sub->add_option("--model", o->model, "Body model spec")->capture_default_str();
-  sub->add_option("--prior", o->prior, "Pose prior .npz (atu prior train or VPoser v2); optimises its latent");
+  sub->add_option("--prior", o->prior, "Pose prior .npz whose latent is optimised (atu prior train or VPoser v2); default: the one setup.sh installs for the default body; none: without");
   sub->add_option("--up", o->up, "Up axis of the file (auto, x, y, z, ...)")->capture_default_str();
   sub->add_option("--views", o->views, "Views rendered for the landmarks")->check(CLI::Range(4, 64))->capture_default_str();
   sub->add_option("--landmark-model", o->landmark_model, "BlazePose lite, full or heavy")->capture_default_str();
@@ -30,8 +30,9 @@ void add_register_command(CLI::App& app, Commands& commands) {
   commands.push_back({sub, [o] {
     const pipeline::InputMesh input = pipeline::load_input_mesh(o->mesh, geometry::parse_up_axis(o->up));
     const body::BodyModel model(body::load_body_model(o->model));
+    const std::string prior_path = resolve_prior_option(o->prior, o->model);
     std::unique_ptr<body::PosePrior> prior;
-    if (!o->prior.empty()) prior = std::make_unique<body::PosePrior>(body::load_pose_prior(o->prior));
+    if (!prior_path.empty()) prior = std::make_unique<body::PosePrior>(body::load_pose_prior(prior_path));
     vision::BlazePoseOptions pose_options;
     pose_options.model = o->landmark_model;
     vision::BlazePose pose(pose_options);

@@ -60,7 +60,7 @@ void add_track_commands(CLI::App& app, Commands& commands) {
   sub->add_option("--video", o->video, "The video (file or folder of frames); frame 0 should be the conditioning render")->required();
   sub->add_option("--registration", o->registration, "Output folder of atu register")->required();
   sub->add_option("--model", o->model, "Body model spec (the one registered)")->capture_default_str();
-  sub->add_option("--prior", o->prior, "Pose prior .npz for the pose term");
+  sub->add_option("--prior", o->prior, "Pose prior .npz (atu prior train or VPoser v2); default: the one setup.sh installs for the default body; none: without");
   sub->add_option("--up", o->up, "Up axis of the mesh file")->capture_default_str();
   sub->add_option("--camera", o->camera, "View file (atu render --camera-out) the video was made from");
   sub->add_option("--width", o->stage.width, "Working width")->capture_default_str();
@@ -79,8 +79,9 @@ void add_track_commands(CLI::App& app, Commands& commands) {
     const pipeline::InputMesh input = pipeline::load_input_mesh(o->mesh, geometry::parse_up_axis(o->up));
     const body::BodyModel model(body::load_body_model(o->model));
     const pipeline::LoadedRegistration registration = pipeline::load_registration(o->registration, model);
+    const std::string prior_path = resolve_prior_option(o->prior, o->model);
     std::unique_ptr<body::PosePrior> prior;
-    if (!o->prior.empty()) prior = std::make_unique<body::PosePrior>(body::load_pose_prior(o->prior));
+    if (!prior_path.empty()) prior = std::make_unique<body::PosePrior>(body::load_pose_prior(prior_path));
     if (!o->camera.empty()) o->stage.camera = pipeline::read_view(o->camera).camera;
     const io::Video video = io::read_video(o->video, o->max_frames);
     spdlog::info("video: {} frames at {} fps, {}x{}", video.frames.size(), video.fps, video.frames[0].width, video.frames[0].height);
