@@ -173,7 +173,6 @@ TEST(PosePrior, BadFilesGetClearErrors) {
   }
 }
 
-
 TEST(PosePrior, InstalledPriorIsFoundForTheDefaultBodyOnly) {
   const auto dir = atu::testing::fresh_temp_dir("prior_installed");
   const char* before = std::getenv("ATU_DATA_DIR");
