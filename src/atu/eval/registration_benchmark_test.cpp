@@ -30,13 +30,15 @@ TEST(RegistrationBenchmark, RecoversShapeAndPoseOfRemeshedNoisyBodies) {
 }
 
 // One remeshed, noisy case for another body model source.
-RegistrationBenchmarkResult one_case(const body::BodyModel& model, const body::PosePrior* prior = nullptr) {
+RegistrationBenchmarkResult one_case(const body::BodyModel& model, const body::PosePrior* prior = nullptr,
+                                     const fit::RegistrationOptions& registration = {}) {
   vision::BlazePose pose;
   RegistrationBenchmarkOptions options;
   options.cases = 1;
   options.seed = 5;
   options.clips = {atu::testing::assimp_models_dir() / "BVH" / "01_01.bvh"};
   options.prior = prior;
+  options.registration = registration;
   const RegistrationBenchmarkResult r = benchmark_registration(model, pose, options);
   std::printf("%s\n", r.summary().c_str());
   return r;
@@ -71,7 +73,7 @@ TEST(RegistrationBenchmark, SmplNpzModelWrittenByTheTest) {
   EXPECT_LT(r.mean_vertex_error_m, 0.03);
 }
 
-TEST(RegistrationBenchmark, InThePriorsLatent) {
+TEST(RegistrationBenchmark, InThePriorsLatentThenFreeForTheSurface) {
   if (!have_inputs()) GTEST_SKIP() << "BlazePose models or assimp-testmodels not installed (run ./setup.sh)";
   const body::BodyModel model(body::default_body());
   const fs::path clip = atu::testing::assimp_models_dir() / "BVH" / "01_01.bvh";
@@ -79,10 +81,17 @@ TEST(RegistrationBenchmark, InThePriorsLatent) {
   training.steps = 300;
   training.neurons = 128;
   const body::PosePrior prior = body::train_pose_prior(body::make_pose_dataset(model.data(), {clip}), training);
-  const RegistrationBenchmarkResult r = one_case(model, &prior);
-  // The pose comes only through the decoder: a short-trained prior on one clip bounds it.
-  EXPECT_LT(r.mean_joint_error_m, 0.04);
-  EXPECT_LT(r.mean_vertex_error_m, 0.04);
+  fit::RegistrationOptions latent_only;
+  latent_only.free_pose_for_surface = false;
+  const RegistrationBenchmarkResult in_latent = one_case(model, &prior, latent_only);
+  // In the latent throughout, a short-trained prior on one clip bounds the pose.
+  EXPECT_LT(in_latent.mean_joint_error_m, 0.04);
+  EXPECT_LT(in_latent.mean_vertex_error_m, 0.04);
+  // Freed for the surface stage (the default), the fit reaches what the decoder cannot.
+  const RegistrationBenchmarkResult freed = one_case(model, &prior);
+  EXPECT_LT(freed.mean_joint_error_m, in_latent.mean_joint_error_m);
+  EXPECT_LT(freed.mean_vertex_error_m, in_latent.mean_vertex_error_m);
+  EXPECT_LT(freed.mean_joint_error_m, 0.025);
 }
 
 }  // namespace

@@ -72,15 +72,22 @@ Registration register_body(const body::BodyModel& model, const MatX3f& vertices,
   torch::Tensor betas = torch::zeros({1, S}).requires_grad_(true);
   torch::Tensor latent = prior ? torch::zeros({1, prior->latent_size()}).requires_grad_(true) : torch::Tensor();
   torch::Tensor body_pose = prior ? torch::Tensor() : torch::zeros({1, J - 1, 3}).requires_grad_(true);
-  std::vector<int64_t> prior_joints;
-  if (prior) prior_joints = prior->model_joints(model.data());
+  torch::Tensor prior_joints;
+  if (prior) prior_joints = torch::tensor(prior->model_joints(model.data()), torch::kInt64);
   const body::PoseLimits limits = body::make_pose_limits(model.data());
+  // The pose lives in the prior's latent while in_latent, else it is free (axis-angle).
+  bool in_latent = prior != nullptr;
 
   const auto full_pose = [&]() {
-    if (!prior) return torch::cat({torch::zeros({1, 1, 3}), body_pose}, 1);
+    if (!in_latent) return torch::cat({torch::zeros({1, 1, 3}), body_pose}, 1);
     const torch::Tensor decoded = prior->decode(latent);  // (1,K,3)
     torch::Tensor pose = torch::zeros({1, J, 3});
-    return pose.index_copy(1, torch::tensor(prior_joints, torch::kInt64), decoded);
+    return pose.index_copy(1, prior_joints, decoded);
+  };
+  const auto pose_prior_term = [&](const torch::Tensor& pose) {
+    if (in_latent) return latent.pow(2).sum();
+    if (prior) return prior->encode(pose.index_select(1, prior_joints)).first.pow(2).sum();  // the tracker's L_theta
+    return body_pose.pow(2).sum();
   };
 
   // Input surface samples and the reverse-direction index.
@@ -105,8 +112,16 @@ Registration register_body(const body::BodyModel& model, const MatX3f& vertices,
                           {"pose", o.pose_iterations, true, false, false},
                           {"surface", o.surface_iterations, true, true, true}};
   for (const Stage& stage : stages) {
+    if (in_latent && stage.surface && o.free_pose_for_surface) {
+      // Leave the latent where the landmarks put it: the decoder cannot reproduce every pose
+      // (a rest pose far from the mocap it was trained on), the surface fit can.
+      torch::NoGradGuard no_grad;
+      body_pose = full_pose().slice(1, 1).clone();
+      body_pose.requires_grad_(true);
+      in_latent = false;
+    }
     std::vector<torch::Tensor> params = {rotation, translation, log_scale};
-    if (stage.pose) params.push_back(prior ? latent : body_pose);
+    if (stage.pose) params.push_back(in_latent ? latent : body_pose);
     if (stage.shape) params.push_back(betas);
     torch::optim::Adam adam(params, torch::optim::AdamOptions(o.learning_rate));
     StageReport report;
@@ -122,7 +137,7 @@ Registration register_body(const body::BodyModel& model, const MatX3f& vertices,
       const torch::Tensor lm = model.blazepose_landmarks(out);
       terms.emplace_back("joints", o.joint_weight * ((lm - target_t).pow(2).sum(2) * weight_t).sum());
       if (stage.pose) {
-        terms.emplace_back("pose_prior", o.pose_weight * (prior ? latent.pow(2).sum() : body_pose.pow(2).sum()));
+        terms.emplace_back("pose_prior", o.pose_weight * pose_prior_term(pose));
         terms.emplace_back("bending", o.bending_weight * body::extreme_bending_loss(limits, pose).sum());
         terms.emplace_back("limits", o.limit_weight * body::joint_limit_loss(limits, pose).sum());
       }

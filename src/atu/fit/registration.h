@@ -1,8 +1,10 @@
 // Registration at t = 0 (the paper's "SMPL Registration"): fit a body model to a humanoid
 // mesh in atu's normalised frame from its triangulated BlazePose landmarks and its surface.
 //
-//   L = w_J L_J + w_p2p L_p2p + w_beta ||beta||^2 + w_theta ||z||^2 (or ||theta||^2 without a
-//       prior) + w_bend L_ex.ben. + w_limit L_limits
+//   L = w_J L_J + w_p2p L_p2p + w_beta ||beta||^2 + w_theta L_theta + w_bend L_ex.ben. + w_limit L_limits
+//
+// L_theta is ||z||^2 while the pose is the prior's decoding of z, ||mu(encoder(theta))||^2 once
+// it is free (RegistrationOptions::free_pose_for_surface), ||theta||^2 without a prior.
 //
 // L_J is the confidence-weighted squared distance between the model's 33 BlazePose points and
 // the triangulated landmarks; L_p2p the mean squared distance from input vertices (a fixed
@@ -35,6 +37,11 @@ struct RegistrationOptions {
   double pose_weight = 1e-5;
   double bending_weight = 1e-5;
   double limit_weight = 1e-2;
+  // With a prior: stages 1-2 fit the pose in the prior's latent (the landmarks alone cannot
+  // tell a plausible pose from an implausible one); the surface stage then frees it, with the
+  // tracker's L_theta = ||mu(encoder(theta))||^2 in place of ||z||^2, so frame 0 can match a
+  // rest pose the decoder cannot produce. false keeps it in the latent throughout.
+  bool free_pose_for_surface = true;
   int p2p_samples = 4000;
   uint64_t seed = 0;
 };
