@@ -125,7 +125,7 @@ fit::TrackerOptions method_options(const std::string& method, const fit::Tracker
   } else if (method == "no_pose_prior") {
     o.pose_weight = 0;
   } else if (method == "no_world") {
-    o.world_weight = 0;  // the paper's terms only
+    o.world_weight = 0;  // without the 3D-landmark term
   } else if (method == "no_shading") {
     o.shading_weight = 0;
   } else {

@@ -7,7 +7,7 @@
 // terms on per-frame parameters, no temporal term), "per_frame_smoothed" (its output joints
 // and vertices through a Gaussian filter, sigma 2 frames), and the ablations
 // "no_temporal" (neither temporal term), "no_acceleration", "no_bending", "no_pose_prior",
-// "no_shading", "no_world" (without the opt-in 3D-landmark term), "opt_parameters"
+// "no_shading", "no_world" (without the 3D-landmark term), "opt_parameters"
 // (per-frame parameters with the temporal terms).
 #pragma once
 

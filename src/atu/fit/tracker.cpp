@@ -198,10 +198,16 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
       world_confidence = torch::Tensor();
     } else {
       observed_world = obs.world_landmarks * scale;
-      // Unlike the 2D landmarks' bias, this one is not removed: it depends on the pose (an
-      // A-pose's arms come out 0.15 body heights towards the camera, hanging arms do not), and
-      // removing frame 0's made MPJPE worse (walk_default, BlazePose full: 0.139 m against 0.099 m).
-      const double residual = ((observed0 * scale - model0).norm(2, 1) * world_confidence[0]).sum().item<double>() /
+      // The bias depends on the pose (an A-pose's arms come out 0.15 body heights towards the
+      // camera, hanging arms do not): removing frame 0's from every frame made MPJPE worse
+      // (walk_default, BlazePose full: 0.139 m against 0.099 m), keeping it moves a still
+      // video's limbs. So frame 0's bias is removed from each landmark by how close it still is
+      // to where it was at frame 0: all of it while the pose holds, none once it has moved
+      // well beyond the term's scale.
+      const torch::Tensor bias0 = observed0 * scale - model0;  // (33,3)
+      const torch::Tensor moved = (observed_world - observed_world[0].unsqueeze(0)).norm(2, 2, true);  // (T,33,1)
+      observed_world = observed_world - torch::exp(-(moved / o.world_sigma).pow(2)) * bias0.unsqueeze(0);
+      const double residual = (bias0.norm(2, 1) * world_confidence[0]).sum().item<double>() /
                               world_confidence[0].sum().item<double>();
       spdlog::info("tracking: 3D landmarks scaled by {:.3f} (metres to body units); frame 0 mean difference {:.3f} body heights",
                    scale, residual);

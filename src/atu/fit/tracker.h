@@ -47,7 +47,8 @@ struct TrackingObservations {
   torch::Tensor landmarks;  // (T,33,3) float32: x, y in pixels of `camera`, confidence (0: not seen)
   torch::Tensor silhouettes;  // (T,h,w) float32 in [0,1], any h x w with the camera's aspect
   // (T,33,3) float32: BlazePose's metric landmarks (metres, camera axes, centred between the
-  // hips); undefined when the source has none. Their confidence is `landmarks`'.
+  // hips), One-Euro smoothed like the image landmarks; undefined when the source has none.
+  // Their confidence is `landmarks`'.
   torch::Tensor world_landmarks;
   // (T,h,w) float32 in [0,1]: the frames' grey levels at the silhouettes' size, for the
   // shading term; undefined when the source has none.
@@ -71,9 +72,11 @@ struct TrackerOptions {
   double learning_rate_end = 0.1;
   bool offsets = false;           // per-vertex offsets Delta_t with ARAP (the paper's; ARAP doubles a step's time)
   double joint_weight = 1.0;
-  // BlazePose's metric 3D landmarks, a depth cue the 2D term lacks; off by default: their
-  // depth is biased by pose, and on a still video the term moves the limbs (README, Tracking).
-  double world_weight = 0.0;
+  // BlazePose's metric 3D landmarks, a depth cue the 2D term lacks (not in the paper). Their
+  // depth is biased by pose, so the weight is small: at 0.3 it took the benchmark's boxing from
+  // 0.174 to 0.077 m MPJPE (its arms no longer swing behind the head), at 1 the acceleration
+  // error rose by 2 m/s^2 (README, Tracking).
+  double world_weight = 0.3;
   double world_sigma = 0.1;       // Geman-McClure scale of that term, body heights
   double silhouette_weight = 1.0;
   // The frames' shading against the mesh's in the conditioning look (fit/shading_term.h);

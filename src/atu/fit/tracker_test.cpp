@@ -113,6 +113,7 @@ TrackerOptions quick_options() {
   o.iterations = 150;
   o.converge_window = 0;
   o.log_every = 10;
+  o.world_weight = 0.0;  // each test turns on the terms it is about (the 3D landmarks: their own test)
   return o;
 }
 

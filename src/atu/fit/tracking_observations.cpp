@@ -75,6 +75,9 @@ TrackingObservations make_tracking_observations(const std::vector<Image>& frames
   ObservationReport r;
   r.frames = T;
   vision::LandmarkSmoother smoother;
+  // BlazePose's metric landmarks jitter in depth from frame to frame; the same One-Euro filter
+  // as the image landmarks' (those are in ROI sizes, these in metres: about one body either way).
+  std::vector<vision::OneEuroFilter> world_filters(33 * 3, vision::OneEuroFilter(vision::OneEuroParameters{}));
   pose.reset_tracking();
   Progress progress("landmarks and silhouettes", T);
   auto lm = obs.landmarks.accessor<float, 3>();
@@ -93,9 +96,10 @@ TrackingObservations make_tracking_observations(const std::vector<Image>& frames
         lm[t][k][0] = static_cast<float>(smoothed[k].x * sx);
         lm[t][k][1] = static_cast<float>(smoothed[k].y * sy);
         lm[t][k][2] = smoothed[k].visibility >= o.min_confidence ? static_cast<float>(smoothed[k].visibility) : 0.0f;
-        for (int c = 0; c < 3; ++c) world[t][k][c] = static_cast<float>(p.world[k][c]);
+        for (int c = 0; c < 3; ++c) world[t][k][c] = static_cast<float>(world_filters[k * 3 + c].filter(p.world[k][c], t / fps));
       }
     } else {
+      for (vision::OneEuroFilter& f : world_filters) f.reset();
       ++r.frames_without_person;
       r.missing.push_back(t);
     }
