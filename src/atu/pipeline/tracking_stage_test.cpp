@@ -63,8 +63,9 @@ TEST(TrackingStage, StillVideoTracksAndWritesItsFiles) {
   const io::NpzArchive npz = io::read_npz(dir / "tracking.npz");
   EXPECT_EQ(npz.at("pose").shape, (std::vector<int64_t>{4, f.model.num_joints(), 3}));
   // A still video stays (nearly) still, the 3D-landmark term on (the default): the mesh moves
-  // by millimetres at most. Measured 0.045 after 20 steps (normalised units; the bias the frame-0
-  // calibration leaves; 0.235 while the 3D landmarks' frame-0 bias was kept): bounds regressions.
+  // by millimetres at most. Measured 0.045 after 20 steps with the term off (normalised units;
+  // the bias the frame-0 calibration leaves) and 0.235 with it on while frame 0's bias was kept
+  // in its targets: bounds regressions.
   EXPECT_LT((tracked.result.mesh_vertices[3] - tracked.result.mesh_vertices[0]).abs().max().item<double>(), 0.06);
 }
 
