@@ -75,9 +75,10 @@ struct TrackerOptions {
   bool offsets = false;           // per-vertex offsets Delta_t with ARAP (the paper's; ARAP doubles a step's time)
   double joint_weight = 1.0;
   // BlazePose's metric 3D landmarks, a depth cue the 2D term lacks (not in the paper). Their
-  // depth is biased by pose, so the weight is small: at 0.3 it took the benchmark's boxing from
-  // 0.174 to 0.081 m MPJPE (its arms no longer swing behind the head) and the whole benchmark
-  // from 0.115 to 0.087 m; at 1 the acceleration error rose by 2 m/s^2 (README, Tracking).
+  // depth is biased by pose, so the weight is small: at 0.3 (and 600 iterations) it took the
+  // benchmark's boxing from 0.174 to 0.081 m MPJPE (its arms no longer swing behind the head)
+  // and the whole benchmark from 0.115 to 0.087 m; at 1 the acceleration error rose by
+  // 2 m/s^2 (README, Tracking).
   double world_weight = 0.3;
   double world_sigma = 0.1;       // Geman-McClure scale of that term, body heights
   double silhouette_weight = 1.0;
