@@ -36,6 +36,7 @@ void add_tracker_options(CLI::App* sub, fit::TrackerOptions& t) {
   sub->add_option("--shading-weight", t.shading_weight, "Weight of the shading term: the mesh in the conditioning look against the frames' grey levels (0: off, as in the paper)")->capture_default_str();
   sub->add_option("--temporal-weight", t.temporal_weight, "Weight of the temporal term")->capture_default_str();
   sub->add_option("--acceleration-weight", t.acceleration_weight, "Weight of the second differences of 3D joints and translation, per (1/30 s)^2 (0: off, as in the paper)")->capture_default_str();
+  sub->add_option("--output-smoothing", t.output_smoothing_s, "Standard deviation, seconds, of the Gaussian that smooths the tracked trajectory along time (0: off, as in the paper)")->check(CLI::Range(0.0, 10.0))->capture_default_str();
   sub->add_option("--bending-weight", t.bending_weight, "Weight of the extreme-bending term")->capture_default_str();
   sub->add_option("--pose-weight", t.pose_weight, "Weight of the pose prior term")->capture_default_str();
   sub->add_option("--limit-weight", t.limit_weight, "Weight of the joint-angle limits")->capture_default_str();
@@ -112,7 +113,7 @@ void add_track_commands(CLI::App& app, Commands& commands) {
   tr->add_option("--sequences", b->sequences, "Sequence definition JSON (default: the built-in version 1 set)");
   tr->add_flag("--print-sequences", b->print_sequences, "Print the built-in sequence definition and exit");
   tr->add_option("--methods", b->bench.methods, "atu, per_frame, per_frame_smoothed, no_temporal (no first or second differences), no_acceleration, no_bending, no_pose_prior, "
-                 "no_world, no_shading, opt_parameters")->capture_default_str();
+                 "no_world, no_shading, no_filter, opt_parameters")->capture_default_str();
   tr->add_option("--max-frames", b->bench.max_frames, "Cut every sequence to this many frames (quick runs)");
   tr->add_option("--width", b->bench.width, "Video and working width")->capture_default_str();
   tr->add_option("--height", b->bench.height, "Video and working height")->capture_default_str();

@@ -16,6 +16,7 @@
 #include "atu/core/timer.h"
 #include "atu/fit/binding.h"
 #include "atu/fit/registration.h"
+#include "atu/fit/temporal_filter.h"
 #include "atu/fit/tracking_observations.h"
 #include "atu/generate/mocap_reference.h"
 #include "atu/io/bvh.h"
@@ -52,21 +53,6 @@ torch::Tensor normalise(const torch::Tensor& x, const geometry::Normalization& n
 MatX3f matrix_of(const torch::Tensor& t) {
   const torch::Tensor c = t.detach().contiguous().to(torch::kFloat32);
   return Eigen::Map<const MatX3f>(c.data_ptr<float>(), c.size(0), 3);
-}
-
-torch::Tensor gaussian_smooth(const torch::Tensor& x, double sigma) {  // along dim 0, edges clamped
-  const int64_t T = x.size(0);
-  const int radius = static_cast<int>(std::ceil(3 * sigma));
-  torch::Tensor out = torch::zeros_like(x);
-  std::vector<double> w;
-  for (int k = -radius; k <= radius; ++k) w.push_back(std::exp(-0.5 * k * k / (sigma * sigma)));
-  double sum = 0;
-  for (double v : w) sum += v;
-  for (int k = -radius; k <= radius; ++k) {
-    const torch::Tensor idx = (torch::arange(T, torch::kInt64) + k).clamp(0, T - 1);
-    out = out + x.index_select(0, idx) * (w[k + radius] / sum);
-  }
-  return out;
 }
 
 std::filesystem::path clip_path(const std::string& clip, const std::filesystem::path& debian, const std::filesystem::path& shared) {
@@ -113,6 +99,7 @@ fit::TrackerOptions method_options(const std::string& method, const fit::Tracker
     o.trajectory.kind = fit::TrajectoryKind::kPerFrame;
     o.temporal_weight = 0;
     o.acceleration_weight = 0;
+    o.output_smoothing_s = 0;  // no temporal model at all; "smoothed" filters its joints afterwards
   } else if (method == "opt_parameters") {
     o.trajectory.kind = fit::TrajectoryKind::kPerFrame;
   } else if (method == "no_temporal") {  // no temporal regularisation at all (first and second differences)
@@ -128,9 +115,11 @@ fit::TrackerOptions method_options(const std::string& method, const fit::Tracker
     o.world_weight = 0;  // without the 3D-landmark term
   } else if (method == "no_shading") {
     o.shading_weight = 0;
+  } else if (method == "no_filter") {
+    o.output_smoothing_s = 0;  // the trajectory's output as the MLPs give it
   } else {
     fail(ErrorCode::kBadValue, kStage, "", "unknown method '{}' (atu, per_frame, per_frame_smoothed, no_temporal, "
-         "no_acceleration, no_bending, no_pose_prior, no_world, no_shading, opt_parameters)", method);
+         "no_acceleration, no_bending, no_pose_prior, no_world, no_shading, no_filter, opt_parameters)", method);
   }
   return o;
 }
@@ -347,7 +336,8 @@ TrackingBenchmarkResult run_tracking_benchmark(const std::vector<TrackingSequenc
       msr.initial = initial;
       if (method == "per_frame_smoothed") {
         const fit::TrackingResult& r = run("per_frame");
-        const torch::Tensor joints = gaussian_smooth(r.body_joints, 2.0), vertices = gaussian_smooth(r.body_vertices, 2.0);
+        const torch::Tensor joints = fit::gaussian_smooth_in_time(r.body_joints, 2.0, fit::SequenceEdges::kClamp),
+                            vertices = fit::gaussian_smooth_in_time(r.body_vertices, 2.0, fit::SequenceEdges::kClamp);
         msr.errors = errors(joints, vertices);
         save_tracks(method, joints, vertices);
         msr.seconds = seconds["per_frame"];

@@ -8,6 +8,7 @@
 #include "atu/core/error.h"
 #include "atu/core/log.h"
 #include "atu/core/progress.h"
+#include "atu/fit/temporal_filter.h"
 #include "atu/fit/tracking_losses.h"
 #include "atu/render/project.h"
 #include "atu/render/shade.h"
@@ -53,8 +54,11 @@ class Deformer {
     torch::Tensor mesh;  // (B,V,3)
   };
   State operator()(const torch::Tensor& frames, bool with_mesh = true) {
+    return from_residuals(frames, trajectory_->forward(frames), with_mesh);
+  }
+  // The state of frames (B) from given trajectory residuals (the trajectory's, filtered).
+  State from_residuals(const torch::Tensor& frames, const TrajectoryOutput& d, bool with_mesh = true) {
     const int64_t B = frames.size(0);
-    const TrajectoryOutput d = trajectory_->forward(frames);
     State s;
     s.pose = pose0_ + d.pose_delta;
     s.rotation = torch::matmul(body::axis_angle_to_matrix(d.rotation_delta), rotation0_);
@@ -448,10 +452,22 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
   // Every frame, in batch-sized chunks.
   torch::NoGradGuard no_grad;
   ScopedTimer timer(result.timings, "final evaluation");
+  const TrajectoryOutput residuals = [&] {
+    const TrajectoryOutput all = trajectory->forward(torch::arange(T, torch::kInt64));
+    const double sigma = o.output_smoothing_s * obs.fps;
+    TrajectoryOutput r;
+    r.pose_delta = gaussian_smooth_in_time(all.pose_delta, sigma, SequenceEdges::kOddReflect);
+    r.rotation_delta = gaussian_smooth_in_time(all.rotation_delta, sigma, SequenceEdges::kOddReflect);
+    r.translation_delta = gaussian_smooth_in_time(all.translation_delta, sigma, SequenceEdges::kOddReflect);
+    return r;
+  }();
   std::vector<torch::Tensor> pose, rotation, translation, body_v, joints, mesh;
   for (int f = 0; f < T; f += o.batch) {
-    const torch::Tensor frames = torch::arange(f, std::min(T, f + o.batch), torch::kInt64);
-    const Deformer::State s = deform(frames);
+    const int64_t end = std::min(T, f + o.batch);
+    const torch::Tensor frames = torch::arange(f, end, torch::kInt64);
+    const Deformer::State s = deform.from_residuals(
+        frames, {residuals.pose_delta.slice(0, f, end), residuals.rotation_delta.slice(0, f, end),
+                 residuals.translation_delta.slice(0, f, end)});
     pose.push_back(s.pose);
     rotation.push_back(s.rotation);
     translation.push_back(s.translation);

@@ -16,6 +16,7 @@
 //     + w_bend L_ex.ben. + w_theta L_theta (prior latent norm, or |theta - theta_0|^2)
 //     + w_limit L_limits (joint-angle limits, as in registration)
 //     + w_arap ARAP(D(S)) + w_offset |Delta|^2
+// The trajectory's output is smoothed along time before it is returned (not in the paper).
 // Every term is logged and timed; a checkpoint (parameters, Adam's state, the log) is written
 // every N iterations and a run resumes from it; batches are drawn from the iteration number,
 // so a resumed run repeats an uninterrupted one.
@@ -97,6 +98,13 @@ struct TrackerOptions {
   double bending_weight = 1e-3;
   double pose_weight = 1e-3;
   double limit_weight = 1e-2;    // joint-angle limits (as in registration)
+  // The trajectory's residuals (pose, rotation, translation) are smoothed along time by a
+  // Gaussian of this standard deviation, in seconds, before the output is evaluated (0: off;
+  // not in the paper). The MLPs follow some of the landmarks' frame-to-frame jitter, which the
+  // joints' acceleration error shows; the ends are reflected so that frame 0 stays the
+  // registration and steady motion passes unchanged. 0.05 took the benchmark's acceleration
+  // error from 8.1 to 6.8 m/s^2 at the same MPJPE (README, Tracking).
+  double output_smoothing_s = 0.05;
   double arap_weight = 10.0;
   double offset_weight = 10.0;
   bool calibrate_landmarks = true;  // remove frame 0's landmark-vs-model bias from every frame

@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <functional>
+#include <memory>
+
 #include "atu/body/body_model.h"
 #include "atu/body/default_body.h"
 #include "atu/body/retarget.h"
@@ -114,6 +117,7 @@ TrackerOptions quick_options() {
   o.converge_window = 0;
   o.log_every = 10;
   o.world_weight = 0.0;  // each test turns on the terms it is about (the 3D landmarks: their own test)
+  o.output_smoothing_s = 0.0;  // and the output filter
   return o;
 }
 
@@ -192,28 +196,61 @@ double acceleration_error(const torch::Tensor& joints, const torch::Tensor& gt) 
   return (acc(joints) - acc(gt)).norm(2, -1).mean().item<double>();
 }
 
-// At 30 fps, with landmarks that jitter as a detector's do (4 px per frame at 96x160), the
-// term keeps the track from following the noise.
-TEST(Tracker, AccelerationTermLowersTheJitterOfTheTrack) {
-  auto s = make_sequence(30);
-  if (!s) GTEST_SKIP() << "assimp-testmodels not installed";
+// A 30-fps sequence whose landmarks jitter as a detector's do (4 px per frame at 96x160),
+// tracked without the acceleration term and the output filter, then with `change` applied to
+// the options; prints and returns both runs' acceleration errors and MPJPE.
+struct JitterRuns {
+  std::unique_ptr<Sequence> sequence;
+  TrackingResult before, after;
+  double jitter_before = 0, jitter_after = 0, mpjpe_before = 0, mpjpe_after = 0;
+};
+JitterRuns track_jittery_sequence(const std::function<void(TrackerOptions&)>& change, const char* what) {
+  JitterRuns runs;
+  runs.sequence = make_sequence(30);
+  if (!runs.sequence) return runs;
+  Sequence& s = *runs.sequence;
   torch::manual_seed(7);
-  s->obs.landmarks.slice(2, 0, 2).add_(4.0 * torch::randn({s->obs.frames(), 33, 2}));
+  s.obs.landmarks.slice(2, 0, 2).add_(4.0 * torch::randn({s.obs.frames(), 33, 2}));
   TrackerOptions o = quick_options();
   o.acceleration_weight = 0.0;
-  const TrackingResult plain = track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, s->obs, nullptr, o);
-  o.acceleration_weight = 100.0;
-  const TrackingResult smooth = track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, s->obs, nullptr, o);
-  const double jitter_without = acceleration_error(plain.body_joints, s->gt_joints);
-  const double jitter_with = acceleration_error(smooth.body_joints, s->gt_joints);
-  const double without = mpjpe(plain.body_joints, s->gt_joints), with = mpjpe(smooth.body_joints, s->gt_joints);
-  std::printf("acceleration error (normalised units / frame^2): %.4f without the term, %.4f with; MPJPE %.4f, %.4f\n",
-              jitter_without, jitter_with, without, with);
-  EXPECT_LT(jitter_with, 0.8 * jitter_without);
-  EXPECT_LT(with, 1.1 * without);
-  EXPECT_EQ(smooth.log.back().terms[11].first, "acceleration");
-  EXPECT_GT(smooth.log.back().terms[11].second, 0.0);
-  EXPECT_TRUE(smooth.timings.entries().count("term acceleration"));
+  runs.before = track(s.model, s.registration, s.binding, s.rest, s.model.data().faces, s.obs, nullptr, o);
+  change(o);
+  runs.after = track(s.model, s.registration, s.binding, s.rest, s.model.data().faces, s.obs, nullptr, o);
+  runs.jitter_before = acceleration_error(runs.before.body_joints, s.gt_joints);
+  runs.jitter_after = acceleration_error(runs.after.body_joints, s.gt_joints);
+  runs.mpjpe_before = mpjpe(runs.before.body_joints, s.gt_joints);
+  runs.mpjpe_after = mpjpe(runs.after.body_joints, s.gt_joints);
+  std::printf("acceleration error (normalised units / frame^2): %.4f without %s, %.4f with; MPJPE %.4f, %.4f\n",
+              runs.jitter_before, what, runs.jitter_after, runs.mpjpe_before, runs.mpjpe_after);
+  return runs;
+}
+
+// The term keeps the track from following the noise.
+TEST(Tracker, AccelerationTermLowersTheJitterOfTheTrack) {
+  const JitterRuns r = track_jittery_sequence([](TrackerOptions& o) { o.acceleration_weight = 100.0; }, "the term");
+  if (!r.sequence) GTEST_SKIP() << "assimp-testmodels not installed";
+  EXPECT_LT(r.jitter_after, 0.8 * r.jitter_before);
+  EXPECT_LT(r.mpjpe_after, 1.1 * r.mpjpe_before);
+  EXPECT_EQ(r.after.log.back().terms[11].first, "acceleration");
+  EXPECT_GT(r.after.log.back().terms[11].second, 0.0);
+  EXPECT_TRUE(r.after.timings.entries().count("term acceleration"));
+}
+
+TEST(Tracker, OutputFilterLowersTheJitterOfTheTrackAndKeepsFrameZero) {
+  const JitterRuns r = track_jittery_sequence([](TrackerOptions& o) { o.output_smoothing_s = 0.05; }, "the filter");
+  if (!r.sequence) GTEST_SKIP() << "assimp-testmodels not installed";
+  const Sequence& s = *r.sequence;
+  const TrackingResult& filtered = r.after;
+  EXPECT_LT(r.jitter_after, 0.8 * r.jitter_before);
+  EXPECT_LT(r.mpjpe_after, 1.1 * r.mpjpe_before);
+  EXPECT_LT((filtered.body_joints[0] - s.gt_joints[0]).abs().max().item<double>(), 1e-4);  // frame 0 still pinned
+  // The parameters are the filtered trajectory's, and the joints are theirs.
+  EXPECT_GT((filtered.body_joints - r.before.body_joints).abs().max().item<double>(), 1e-4);
+  const int64_t T = s.obs.frames();
+  const body::BodyOutput again = s.model.forward(filtered.betas.view({1, -1}).expand({T, -1}), filtered.pose, filtered.global_rotation,
+                                                 filtered.translation, torch::full({T}, static_cast<float>(filtered.scale)));
+  EXPECT_LT((s.model.smpl_joints(again) - filtered.body_joints).abs().max().item<double>(), 1e-4);
+  EXPECT_TRUE(torch::isfinite(filtered.mesh_vertices).all().item<bool>());
 }
 
 TEST(Tracker, ResumedRunEndsLikeAnUninterruptedOne) {
