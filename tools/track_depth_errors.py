@@ -7,7 +7,13 @@ For each DIR/<sequence>_<METHOD>.npz (METHOD: atu by default) it prints, with th
 relative to the pelvis and the error rotated into the camera's axes (+z away from the camera):
 MPJPE, the mean |depth| and image-plane parts (as the benchmark reports them), and the head's
 mean signed depth error over the clip (> 0: the tracked head further from the camera than the
-truth, i.e. the upper body leaning back relative to it) with its first frame's.
+truth, i.e. the upper body leaning back relative to it) with its first frame's. Where the file
+has the video's BlazePose metric landmarks (`world_landmarks`, with the truth's `gt_landmarks`)
+it also prints their signed depth error, brought to the body's size by one scale fitted on
+frame 0 as the tracker does, for the shoulders' and wrists' midpoints and the nose: at frame 0
+and the mean over the other frames. It also prints the range of the torso's twist (the angle
+about the spine from the hip line to the shoulder line, as `body::torso_twist` measures it) in
+the truth and in the track.
 """
 import glob
 import os
@@ -16,6 +22,28 @@ import sys
 import numpy as np
 
 HEAD = 15  # SMPL joint order, as the benchmark saves it
+NOSE, SHOULDERS, WRISTS, HIPS, FIRST_BODY = 0, (11, 12), (15, 16), (23, 24), 11  # BlazePose order
+
+
+def torso_twist_deg(joints):
+    """(T,24,3) SMPL joints -> (T) degrees, the signed angle about pelvis->neck from hip line to shoulder line."""
+    spine = joints[:, 12] - joints[:, 0]
+    spine = spine / np.linalg.norm(spine, axis=1, keepdims=True)
+    across = lambda v: v - (v * spine).sum(axis=1, keepdims=True) * spine
+    hips, shoulders = across(joints[:, 1] - joints[:, 2]), across(joints[:, 16] - joints[:, 17])
+    return np.degrees(np.arctan2((spine * np.cross(hips, shoulders)).sum(axis=1), (hips * shoulders).sum(axis=1)))
+
+
+def blazepose_depth_errors(d):
+    """Signed depth error (m) of the scaled BlazePose metric landmarks: {name: (frame 0, rest)}."""
+    truth = d["gt_landmarks"] @ d["cam_from_world"].T
+    truth = truth - truth[:, HIPS, :].mean(axis=1, keepdims=True)
+    observed = d["world_landmarks"]
+    weight = d["landmarks"][0, :, 2] * (np.arange(33) >= FIRST_BODY)  # frame 0's body points
+    scale = (truth[0] * observed[0] * weight[:, None]).sum() / ((observed[0] ** 2) * weight[:, None]).sum()
+    depth = (observed * scale - truth)[..., 2]  # (T,33)
+    parts = {"shoulders": depth[:, SHOULDERS].mean(axis=1), "wrists": depth[:, WRISTS].mean(axis=1), "nose": depth[:, NOSE]}
+    return {name: (x[0], x[1:].mean()) for name, x in parts.items()}
 
 
 def main():
@@ -35,6 +63,13 @@ def main():
         print(f"{name:18s} MPJPE {np.linalg.norm(error, axis=2).mean():.4f}  depth {np.abs(error[..., 2]).mean():.4f}  "
               f"image plane {np.linalg.norm(error[..., :2], axis=2).mean():.4f}  "
               f"head depth mean {head.mean():+.3f} (frame 0 {head[0]:+.3f})")
+        truth_twist, track_twist = torso_twist_deg(d["gt_joints"]), torso_twist_deg(d["joints"])
+        print(f"{'':18s} torso twist, degrees: truth {truth_twist.min():+.0f} to {truth_twist.max():+.0f}, "
+              f"track {track_twist.min():+.0f} to {track_twist.max():+.0f}")
+        if "world_landmarks" in d and "gt_landmarks" in d:
+            parts = blazepose_depth_errors(d)
+            print(f"{'':18s} BlazePose 3D depth error, frame 0 / other frames: " +
+                  ", ".join(f"{k} {a:+.3f} / {b:+.3f}" for k, (a, b) in parts.items()))
 
 
 if __name__ == "__main__":

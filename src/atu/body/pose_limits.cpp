@@ -76,4 +76,20 @@ torch::Tensor joint_limit_loss(const PoseLimits& limits, const torch::Tensor& po
   return torch::relu(angle - limits.max_angle.to(pose.options()).unsqueeze(0)).pow(2).sum(1);
 }
 
+torch::Tensor torso_twist(const torch::Tensor& smpl_joints) {
+  constexpr int kSmplPelvis = 0, kSmplLeftHip = 1, kSmplRightHip = 2, kSmplNeck = 12, kSmplLeftShoulder = 16,
+                kSmplRightShoulder = 17;  // kSmplJointNames
+  const auto joint = [&](int k) { return smpl_joints.select(1, k); };  // (B,3)
+  const torch::Tensor spine = torch::nn::functional::normalize(
+      joint(kSmplNeck) - joint(kSmplPelvis), torch::nn::functional::NormalizeFuncOptions().dim(1).eps(1e-9));
+  const auto across_spine = [&](const torch::Tensor& v) { return v - (v * spine).sum(1, true) * spine; };
+  const torch::Tensor hips = across_spine(joint(kSmplLeftHip) - joint(kSmplRightHip));
+  const torch::Tensor shoulders = across_spine(joint(kSmplLeftShoulder) - joint(kSmplRightShoulder));
+  return torch::atan2((spine * torch::cross(hips, shoulders, 1)).sum(1), (hips * shoulders).sum(1));
+}
+
+torch::Tensor torso_twist_loss(const torch::Tensor& smpl_joints, double max_twist_rad) {
+  return torch::relu(torso_twist(smpl_joints).abs() - max_twist_rad).pow(2);
+}
+
 }  // namespace atu::body

@@ -32,4 +32,15 @@ torch::Tensor extreme_bending_loss(const PoseLimits& limits, const torch::Tensor
 // sum_j max(0, |theta_j| - max_angle_j)^2: (B). Differentiable (away from |theta| = 0).
 torch::Tensor joint_limit_loss(const PoseLimits& limits, const torch::Tensor& pose);
 
+// The torso's twist (B) in radians: the signed angle about the spine (pelvis -> neck) from the
+// hip line (right hip -> left hip) to the shoulder line (right -> left shoulder), both
+// projected onto the plane across the spine; about 0 at a rest pose. smpl_joints (B,24,3) in
+// any frame (the angle does not depend on it). Per-joint limits do not bound it: the twist
+// adds up over every joint between the pelvis and the shoulders (and the legs), and a
+// skeleton may have joints SMPL lacks (MakeHuman's hip bones), so a body can face the camera
+// with its legs and away from it with its chest.
+torch::Tensor torso_twist(const torch::Tensor& smpl_joints);
+// max(0, |twist| - max_twist_rad)^2: (B). Differentiable.
+torch::Tensor torso_twist_loss(const torch::Tensor& smpl_joints, double max_twist_rad);
+
 }  // namespace atu::body

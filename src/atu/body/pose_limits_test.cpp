@@ -44,5 +44,32 @@ TEST(PoseLimits, JointLimitsOnlyCatchImpossibleRotations) {
   EXPECT_NEAR(loss.item<float>(), std::pow(3.0f - 60.0f * M_PI / 180.0f, 2.0f), 1e-3);
 }
 
+TEST(PoseLimits, TorsoTwistAddsUpOverTheSpineAndIgnoresTheBodysFrame) {
+  const BodyModelData data = default_body();
+  const BodyModel model(data);
+  const torch::Tensor betas = model.zero_betas(1);
+  EXPECT_LT(torso_twist(model.smpl_joints(model.forward(betas, model.zero_pose(1)))).abs().item<float>(), 0.02f);
+  // Each spine joint turned by 0.5 rad about the vertical: within its own limit, 1.5 rad in all.
+  torch::Tensor pose = model.zero_pose(1);
+  for (int smpl : {3, 6, 9}) pose[0][model_joint_of_smpl(data, smpl)][1] = 0.5f;
+  const PoseLimits limits = make_pose_limits(data);
+  EXPECT_EQ(joint_limit_loss(limits, pose).item<float>(), 0.0f);
+  const torch::Tensor joints = model.smpl_joints(model.forward(betas, pose));
+  const float twist = torso_twist(joints).item<float>();
+  EXPECT_NEAR(std::abs(twist), 1.5f, 0.05f);
+  // The same in any frame: the body turned and moved.
+  const torch::Tensor turn = torch::tensor({{0.36f, 0.48f, -0.8f}, {-0.8f, 0.6f, 0.0f}, {0.48f, 0.64f, 0.6f}});
+  EXPECT_NEAR(torso_twist(torch::matmul(joints, turn.t()) + 2.0f).item<float>(), twist, 1e-4);
+  EXPECT_NEAR(torso_twist_loss(joints, 1.0).item<float>(), std::pow(std::abs(twist) - 1.0f, 2.0f), 1e-5);
+  EXPECT_EQ(torso_twist_loss(joints, 1.6).item<float>(), 0.0f);
+  // Turned the other way, the other sign; the gradient turns the chest back.
+  torch::Tensor back = (-pose).clone().requires_grad_(true);
+  const torch::Tensor other = torso_twist(model.smpl_joints(model.forward(betas, back)));
+  EXPECT_NEAR(other.item<float>(), -twist, 0.05f);
+  torso_twist_loss(model.smpl_joints(model.forward(betas, back)), 1.0).sum().backward();
+  const int spine3 = model_joint_of_smpl(data, 9);
+  EXPECT_GT(back.grad()[0][spine3][1].item<float>() * back[0][spine3][1].item<float>(), 0.0f);  // descent reduces |twist|
+}
+
 }  // namespace
 }  // namespace atu::body

@@ -40,6 +40,7 @@ void add_tracker_options(CLI::App* sub, fit::TrackerOptions& t) {
   sub->add_option("--bending-weight", t.bending_weight, "Weight of the extreme-bending term")->capture_default_str();
   sub->add_option("--pose-weight", t.pose_weight, "Weight of the pose prior term")->capture_default_str();
   sub->add_option("--limit-weight", t.limit_weight, "Weight of the joint-angle limits")->capture_default_str();
+  sub->add_option("--twist-weight", t.twist_weight, "Weight of the limit on the torso's twist (hip line against shoulder line, beyond 60 degrees)")->capture_default_str();
   sub->add_option("--arap-weight", t.arap_weight, "Weight of ARAP on the deformed mesh (with offsets)")->capture_default_str();
   sub->add_flag("--offsets,!--no-offsets", t.offsets, "Per-vertex offsets on the deformed mesh, regularised by ARAP")->capture_default_str();
   sub->add_option("--converge-window", t.converge_window, "Stop when a window's mean loss improves < 0.1% (0: never)")->capture_default_str();
@@ -113,7 +114,7 @@ void add_track_commands(CLI::App& app, Commands& commands) {
   tr->add_option("--sequences", b->sequences, "Sequence definition JSON (default: the built-in version 1 set)");
   tr->add_flag("--print-sequences", b->print_sequences, "Print the built-in sequence definition and exit");
   tr->add_option("--methods", b->bench.methods, "atu, per_frame, per_frame_smoothed, no_temporal (no first or second differences), no_acceleration, no_bending, no_pose_prior, "
-                 "no_world, no_shading, no_filter, opt_parameters")->capture_default_str();
+                 "no_world, no_shading, no_filter, no_twist, opt_parameters")->capture_default_str();
   tr->add_option("--max-frames", b->bench.max_frames, "Cut every sequence to this many frames (quick runs)");
   tr->add_option("--width", b->bench.width, "Video and working width")->capture_default_str();
   tr->add_option("--height", b->bench.height, "Video and working height")->capture_default_str();

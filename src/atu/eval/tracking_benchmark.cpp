@@ -117,9 +117,11 @@ fit::TrackerOptions method_options(const std::string& method, const fit::Tracker
     o.shading_weight = 0;
   } else if (method == "no_filter") {
     o.output_smoothing_s = 0;  // the trajectory's output as the MLPs give it
+  } else if (method == "no_twist") {
+    o.twist_weight = 0;  // per-joint limits only
   } else {
     fail(ErrorCode::kBadValue, kStage, "", "unknown method '{}' (atu, per_frame, per_frame_smoothed, no_temporal, "
-         "no_acceleration, no_bending, no_pose_prior, no_world, no_shading, no_filter, opt_parameters)", method);
+         "no_acceleration, no_bending, no_pose_prior, no_world, no_shading, no_filter, no_twist, opt_parameters)", method);
   }
   return o;
 }
@@ -274,12 +276,13 @@ TrackingBenchmarkResult run_tracking_benchmark(const std::vector<TrackingSequenc
     spdlog::info("bench tracking: {} ({}, {}, {} frames)", seq.name, model.data().name, clip.filename().string(), T);
     std::vector<Image> frames;
     for (int k = 0; k < T; ++k) frames.push_back(generate::render_reference_frame(model, ref, k));
-    torch::Tensor gt_vertices, gt_joints;
+    torch::Tensor gt_vertices, gt_joints, gt_landmarks;  // (T,Vb,3), (T,24,3), (T,33,3) normalised frame
     {
       torch::NoGradGuard no_grad;
       const body::BodyOutput gt = body::pose_motion(model, ref.motion);
       gt_vertices = normalise(gt.vertices, ref.normalization);
       gt_joints = normalise(model.smpl_joints(gt), ref.normalization);
+      gt_landmarks = normalise(model.blazepose_landmarks(gt), ref.normalization);
     }
     // The input: the rest mesh, normalised as any input is (frame 0 shows exactly it).
     const MatX3f input = matrix_of(gt_vertices[0]);
@@ -305,7 +308,9 @@ TrackingBenchmarkResult run_tracking_benchmark(const std::vector<TrackingSequenc
     const torch::Tensor init_vertices =
         torch::from_blob(const_cast<float*>(registration.body_vertices.data()), {1, model.num_vertices(), 3}).expand({T, -1, 3});
     const MotionErrors initial = errors(init_joints, init_vertices);
-    const auto save_tracks = [&](const std::string& method, const torch::Tensor& joints, const torch::Tensor& vertices) {
+    // pose (T,J,3) and global_rotation (T,3,3): the tracked parameters, undefined for a filtered baseline.
+    const auto save_tracks = [&](const std::string& method, const torch::Tensor& joints, const torch::Tensor& vertices,
+                                 const torch::Tensor& pose, const torch::Tensor& global_rotation) {
       if (options.tracks_dir.empty()) return;
       const auto array = [](const torch::Tensor& t) {  // float32, C order
         const torch::Tensor c = t.detach().contiguous().to(torch::kFloat32);
@@ -313,10 +318,16 @@ TrackingBenchmarkResult run_tracking_benchmark(const std::vector<TrackingSequenc
                               std::vector<float>(c.data_ptr<float>(), c.data_ptr<float>() + c.numel()));
       };
       std::filesystem::create_directories(options.tracks_dir);
-      io::write_npz(options.tracks_dir / (seq.name + "_" + method + ".npz"),
-                    {{"joints", array(joints * to_metres)}, {"gt_joints", array(gt_joints * to_metres)},
-                     {"vertices", array(vertices * to_metres)}, {"gt_vertices", array(gt_vertices * to_metres)},
-                     {"cam_from_world", array(cam_from_world)}, {"landmarks", array(obs.landmarks)}});
+      io::NpzArchive arrays = {
+          {"joints", array(joints * to_metres)},          {"gt_joints", array(gt_joints * to_metres)},
+          {"vertices", array(vertices * to_metres)},      {"gt_vertices", array(gt_vertices * to_metres)},
+          {"cam_from_world", array(cam_from_world)},      {"landmarks", array(obs.landmarks)},
+          {"gt_landmarks", array(gt_landmarks * to_metres)}};  // the truth's BlazePose points, world axes
+      // BlazePose's metric landmarks as the video gave them (metres, camera axes, hip-centred).
+      if (obs.world_landmarks.defined()) arrays.emplace("world_landmarks", array(obs.world_landmarks));
+      if (pose.defined()) arrays.emplace("pose", array(pose));  // axis-angle, local to each parent
+      if (global_rotation.defined()) arrays.emplace("global_rotation", array(global_rotation));
+      io::write_npz(options.tracks_dir / (seq.name + "_" + method + ".npz"), arrays);
     };
     std::map<std::string, fit::TrackingResult> done;
     std::map<std::string, double> seconds;
@@ -339,13 +350,13 @@ TrackingBenchmarkResult run_tracking_benchmark(const std::vector<TrackingSequenc
         const torch::Tensor joints = fit::gaussian_smooth_in_time(r.body_joints, 2.0, fit::SequenceEdges::kClamp),
                             vertices = fit::gaussian_smooth_in_time(r.body_vertices, 2.0, fit::SequenceEdges::kClamp);
         msr.errors = errors(joints, vertices);
-        save_tracks(method, joints, vertices);
+        save_tracks(method, joints, vertices, {}, {});
         msr.seconds = seconds["per_frame"];
         msr.timings = r.timings.report();
       } else {
         const fit::TrackingResult& r = run(method);
         msr.errors = errors(r.body_joints, r.body_vertices);
-        save_tracks(method, r.body_joints, r.body_vertices);
+        save_tracks(method, r.body_joints, r.body_vertices, r.pose, r.global_rotation);
         msr.seconds = seconds[method];
         msr.timings = r.timings.report();
       }

@@ -10,6 +10,7 @@
 #include "atu/core/progress.h"
 #include "atu/fit/temporal_filter.h"
 #include "atu/fit/tracking_losses.h"
+#include "atu/fit/world_landmark_targets.h"
 #include "atu/render/project.h"
 #include "atu/render/shade.h"
 
@@ -21,7 +22,15 @@ const char* const kTerms[] = {"joints",     "silhouette", "features", "temporal"
                               "pose_prior", "arap",       "offsets",  "limits",   "world", "shading",
                               "acceleration"};
 constexpr int kTermCount = 12;
-constexpr int64_t kLeftHip = 23, kRightHip = 24, kFirstBodyLandmark = 11;  // BlazePose indices
+constexpr int64_t kLeftHip = 23, kRightHip = 24;  // BlazePose indices
+// Mean landmark movement from frame 0 (body heights) at which frame 0's 3D-landmark correction
+// has fallen to 1/e: against each landmark's own movement at 0.1 (the previous rule) it took the
+// development set from 0.0755 to 0.0746 m MPJPE and the walk's head lean from +0.046 to -0.016 m
+// (README, Tracking).
+constexpr double kPoseHoldBodyHeights = 0.05;
+// The torso twist the twist term allows, degrees: the benchmark's truth reaches 53 (the boxer's
+// punches, with the shoulder girdle's own turn in it); a spine's own axial rotation is less.
+constexpr double kMaxTorsoTwistDeg = 60;
 
 torch::Tensor faces_of(const MatX3i& f) {
   return torch::from_blob(const_cast<int*>(f.data()), {f.rows(), 3}, torch::kInt32).to(torch::kInt64);
@@ -155,6 +164,8 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
   const int sil_h = static_cast<int>(obs.silhouettes.size(1)), sil_w = static_cast<int>(obs.silhouettes.size(2));
   const render::Camera sil_camera = obs.camera.resized(sil_w, sil_h);
   const body::PoseLimits limits = body::make_pose_limits(model.data());
+  const bool twist_defined =  // pelvis, hips, neck, shoulders
+      model.smpl_joints_valid().index_select(0, torch::tensor({0, 1, 2, 12, 16, 17}, torch::kInt64)).all().item<bool>();
   torch::Tensor prior_joints;
   if (prior) prior_joints = torch::tensor(prior->model_joints(model.data()), torch::kInt64);
   std::unique_ptr<ArapEnergy> arap;
@@ -179,42 +190,22 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
                  static_cast<int>(seen.sum().item<float>()));
   }
 
-  // Metric 3D landmarks: BlazePose's are in metres for a person of typical size, the body in
-  // the normalised frame; one scale, fitted on frame 0 (the registered body), brings them over.
-  // Face points are left out: eleven points on the head would outweigh the neck's one joint.
-  torch::Tensor observed_world, world_confidence;  // (T,33,3) normalised units, (T,33)
+  // Metric 3D landmarks (fit/world_landmark_targets.h).
+  torch::Tensor observed_world, world_confidence;  // (T,33,3) body units, (T,33)
   const torch::Tensor cam_rotation = render::cam_from_world_rotations({obs.camera}, 1, torch::kFloat32)[0];  // (3,3)
   if (o.world_weight > 0 && obs.world_landmarks.defined()) {
     torch::NoGradGuard no_grad;
-    torch::Tensor body_points = torch::ones({1, 33});
-    body_points.slice(1, 0, kFirstBodyLandmark).zero_();
-    world_confidence = obs.landmarks.select(2, 2) * landmark_valid * body_points;
     const Deformer::State s0 = deform(torch::zeros({1}, torch::kInt64), false);
-    const auto centred = [](const torch::Tensor& x) {
-      return x - 0.5 * (x.select(0, kLeftHip) + x.select(0, kRightHip)).unsqueeze(0);
-    };
-    const torch::Tensor model0 = centred(torch::matmul(model.blazepose_landmarks(s0.body)[0], cam_rotation.t()));
-    const torch::Tensor observed0 = centred(obs.world_landmarks[0]);
-    const torch::Tensor c0 = world_confidence[0].unsqueeze(1);
-    const double scale = ((model0 * observed0 * c0).sum() / (observed0.pow(2) * c0).sum().clamp_min(1e-12)).item<double>();
-    if (!(scale > 0) || world_confidence[0].sum().item<double>() < 4) {
-      spdlog::warn("tracking: the 3D landmarks of frame 0 do not match the body (scale {:.3g}); their term is off", scale);
-      world_confidence = torch::Tensor();
+    const torch::Tensor model0 = torch::matmul(model.blazepose_landmarks(s0.body)[0], cam_rotation.t());
+    const WorldLandmarkTargets targets = make_world_landmark_targets(
+        obs.world_landmarks, obs.landmarks.select(2, 2) * landmark_valid, model0, kPoseHoldBodyHeights);
+    if (!targets.points.defined()) {
+      spdlog::warn("tracking: the 3D landmarks of frame 0 do not match the body (scale {:.3g}); their term is off", targets.scale);
     } else {
-      observed_world = obs.world_landmarks * scale;
-      // The bias depends on the pose (an A-pose's arms come out 0.15 body heights towards the
-      // camera, hanging arms do not): removing frame 0's from every frame made MPJPE worse
-      // (walk_default, BlazePose full: 0.139 m against 0.099 m), keeping it moves a still
-      // video's limbs. So frame 0's bias is removed from each landmark by how close it still is
-      // to where it was at frame 0: all of it while the pose holds, none once it has moved
-      // well beyond the term's scale.
-      const torch::Tensor bias0 = observed0 * scale - model0;  // (33,3)
-      const torch::Tensor moved = (observed_world - observed_world[0].unsqueeze(0)).norm(2, 2, true);  // (T,33,1)
-      observed_world = observed_world - torch::exp(-(moved / o.world_sigma).pow(2)) * bias0.unsqueeze(0);
-      const double residual = (bias0.norm(2, 1) * world_confidence[0]).sum().item<double>() /
-                              world_confidence[0].sum().item<double>();
+      observed_world = targets.points;
+      world_confidence = targets.confidence;
       spdlog::info("tracking: 3D landmarks scaled by {:.3f} (metres to body units); frame 0 mean difference {:.3f} body heights",
-                   scale, residual);
+                   targets.scale, targets.frame0_difference);
     }
   }
 
@@ -383,9 +374,13 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
       terms[5] = o.pose_weight * (prior ? prior->encode(s.pose.index_select(1, prior_joints)).first.pow(2).sum(-1).mean()
                                         : (s.pose - deform.pose0()).pow(2).sum({1, 2}).mean());
     }
-    if (o.limit_weight > 0) {
+    if (o.limit_weight > 0 || o.twist_weight > 0) {
       ScopedTimer timer(result.timings, "term limits");
       terms[8] = o.limit_weight * body::joint_limit_loss(limits, s.pose).mean();
+      if (o.twist_weight > 0 && twist_defined) {
+        const torch::Tensor smpl = joints.defined() ? joints : model.smpl_joints(s.body);
+        terms[8] = terms[8] + o.twist_weight * body::torso_twist_loss(smpl, kMaxTorsoTwistDeg * M_PI / 180.0).mean();
+      }
     }
     if (arap) {
       ScopedTimer timer(result.timings, "term arap");

@@ -98,6 +98,10 @@ struct TrackerOptions {
   double bending_weight = 1e-3;
   double pose_weight = 1e-3;
   double limit_weight = 1e-2;    // joint-angle limits (as in registration)
+  // The torso's twist (body::torso_twist) beyond kMaxTorsoTwistDeg, in the limits term (not in
+  // the paper): per-joint limits let a turning body keep its legs facing the camera while its
+  // chest follows the landmarks round (README, Tracking).
+  double twist_weight = 1.0;
   // The trajectory's residuals (pose, rotation, translation) are smoothed along time by a
   // Gaussian of this standard deviation, in seconds, before the output is evaluated (0: off;
   // not in the paper). The MLPs follow some of the landmarks' frame-to-frame jitter, which the

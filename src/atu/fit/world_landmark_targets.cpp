@@ -1,0 +1,41 @@
+#include "atu/fit/world_landmark_targets.h"
+
+namespace atu::fit {
+namespace {
+
+constexpr int64_t kLeftHip = 23, kRightHip = 24, kFirstBodyLandmark = 11;  // BlazePose indices
+
+torch::Tensor hip_centred(const torch::Tensor& x) {  // (...,33,3)
+  return x - 0.5 * (x.select(-2, kLeftHip) + x.select(-2, kRightHip)).unsqueeze(-2);
+}
+
+}  // namespace
+
+WorldLandmarkTargets make_world_landmark_targets(const torch::Tensor& observed, const torch::Tensor& confidence,
+                                                 const torch::Tensor& model0, double pose_hold_scale) {
+  torch::NoGradGuard no_grad;
+  WorldLandmarkTargets out;
+  torch::Tensor body_points = torch::ones({1, 33});
+  body_points.slice(1, 0, kFirstBodyLandmark).zero_();
+  out.confidence = (confidence * body_points).to(torch::kFloat32);
+  const torch::Tensor body0 = hip_centred(model0.to(torch::kFloat32));
+  const torch::Tensor observed0 = hip_centred(observed[0].to(torch::kFloat32));
+  const torch::Tensor c0 = out.confidence[0].unsqueeze(1);  // (33,1)
+  const double seen0 = out.confidence[0].sum().item<double>();
+  out.scale = ((body0 * observed0 * c0).sum() / (observed0.pow(2) * c0).sum().clamp_min(1e-12)).item<double>();
+  if (!(out.scale > 0) || seen0 < 4) return out;
+
+  const torch::Tensor scaled = observed.to(torch::kFloat32) * out.scale;  // (T,33,3)
+  const torch::Tensor seen_at_0 = (c0 > 0).to(torch::kFloat32);            // (33,1)
+  const torch::Tensor bias0 = (scaled[0] - body0) * seen_at_0;            // (33,3)
+  out.frame0_difference = (bias0.norm(2, 1) * out.confidence[0]).sum().item<double>() / seen0;
+  // How far the pose has moved from frame 0's: the mean distance of the landmarks seen at both.
+  const torch::Tensor both = out.confidence * out.confidence[0].unsqueeze(0);                  // (T,33)
+  const torch::Tensor moved = (scaled - scaled[0].unsqueeze(0)).norm(2, 2);                    // (T,33)
+  const torch::Tensor pose_moved = (moved * both).sum(1) / both.sum(1).clamp_min(1e-12);        // (T)
+  const torch::Tensor held = torch::exp(-(pose_moved / pose_hold_scale).pow(2)).view({-1, 1, 1});  // (T,1,1)
+  out.points = scaled - held * bias0.unsqueeze(0);
+  return out;
+}
+
+}  // namespace atu::fit

@@ -1,0 +1,34 @@
+// BlazePose's metric 3D landmarks turned into the tracker's 3D targets: brought from metres to
+// the body's normalised units by one scale fitted on frame 0 (where the registered body is the
+// truth), with frame 0's difference from the body removed while the pose holds.
+//
+// Why "while the pose holds": BlazePose's depth error depends on the pose. On the benchmark's
+// rest pose it puts the shoulders and head about 0.2 m and the wrists 0.3 m towards the camera;
+// a frame later in the clip has other errors, centred near zero. Removing frame 0's error from
+// every frame (or from each landmark while that landmark stays near its frame-0 place, which
+// the torso always does) leant every default-body track back by 0.05-0.10 m at the head. So the
+// correction fades with how far the whole pose has moved from frame 0's: all of it for a still
+// video, none once the pose is another (README, Tracking).
+#pragma once
+
+#include <torch/torch.h>
+
+namespace atu::fit {
+
+struct WorldLandmarkTargets {
+  torch::Tensor points;      // (T,33,3) float32, body units, camera axes, hip-centred; undefined when refused
+  torch::Tensor confidence;  // (T,33) float32; 0 for the face points and unseen ones
+  double scale = 0;          // metres to body units
+  double frame0_difference = 0;  // confidence-weighted mean |observation - body| at frame 0, body units
+};
+
+// observed (T,33,3) float32: BlazePose's metric landmarks (metres, camera axes, hip-centred);
+// confidence (T,33) float32 (0: not seen); model0 (33,3) float32: the body's landmarks at
+// frame 0 in camera axes, body units; pose_hold_scale: body units of mean landmark movement at
+// which frame 0's correction has fallen to 1/e. Face points are left out (eleven points on the
+// head would outweigh the neck's one joint). Refused (points undefined) when frame 0 has fewer
+// than 4 seen body points or no positive scale.
+WorldLandmarkTargets make_world_landmark_targets(const torch::Tensor& observed, const torch::Tensor& confidence,
+                                                 const torch::Tensor& model0, double pose_hold_scale);
+
+}  // namespace atu::fit
