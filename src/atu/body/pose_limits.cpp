@@ -77,8 +77,8 @@ torch::Tensor joint_limit_loss(const PoseLimits& limits, const torch::Tensor& po
 }
 
 torch::Tensor torso_twist(const torch::Tensor& smpl_joints) {
-  constexpr int kSmplPelvis = 0, kSmplLeftHip = 1, kSmplRightHip = 2, kSmplNeck = 12, kSmplLeftShoulder = 16,
-                kSmplRightShoulder = 17;  // kSmplJointNames
+  const auto [kSmplPelvis, kSmplLeftHip, kSmplRightHip, kSmplNeck, kSmplLeftShoulder, kSmplRightShoulder] =
+      kTorsoTwistSmplJoints;
   const auto joint = [&](int k) { return smpl_joints.select(1, k); };  // (B,3)
   const torch::Tensor spine = torch::nn::functional::normalize(
       joint(kSmplNeck) - joint(kSmplPelvis), torch::nn::functional::NormalizeFuncOptions().dim(1).eps(1e-9));

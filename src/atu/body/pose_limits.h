@@ -8,6 +8,7 @@
 // default body alike.
 #pragma once
 
+#include <array>
 #include <vector>
 
 #include <torch/torch.h>
@@ -40,6 +41,9 @@ torch::Tensor joint_limit_loss(const PoseLimits& limits, const torch::Tensor& po
 // skeleton may have joints SMPL lacks (MakeHuman's hip bones), so a body can face the camera
 // with its legs and away from it with its chest.
 torch::Tensor torso_twist(const torch::Tensor& smpl_joints);
+// The SMPL joints torso_twist reads, in this order: pelvis, left and right hip, neck, left and
+// right shoulder (for checking that a model defines them).
+inline constexpr std::array<int, 6> kTorsoTwistSmplJoints = {0, 1, 2, 12, 16, 17};
 // max(0, |twist| - max_twist_rad)^2: (B). Differentiable.
 torch::Tensor torso_twist_loss(const torch::Tensor& smpl_joints, double max_twist_rad);
 

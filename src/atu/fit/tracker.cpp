@@ -1,5 +1,6 @@
 #include "atu/fit/tracker.h"
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -164,8 +165,8 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
   const int sil_h = static_cast<int>(obs.silhouettes.size(1)), sil_w = static_cast<int>(obs.silhouettes.size(2));
   const render::Camera sil_camera = obs.camera.resized(sil_w, sil_h);
   const body::PoseLimits limits = body::make_pose_limits(model.data());
-  const bool twist_defined =  // pelvis, hips, neck, shoulders
-      model.smpl_joints_valid().index_select(0, torch::tensor({0, 1, 2, 12, 16, 17}, torch::kInt64)).all().item<bool>();
+  const bool twist_defined = std::all_of(body::kTorsoTwistSmplJoints.begin(), body::kTorsoTwistSmplJoints.end(),
+                                         [&](int j) { return model.smpl_joints_valid()[j].item<bool>(); });
   torch::Tensor prior_joints;
   if (prior) prior_joints = torch::tensor(prior->model_joints(model.data()), torch::kInt64);
   std::unique_ptr<ArapEnergy> arap;
