@@ -321,8 +321,8 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
       if (o.debias_silhouette) {
         // A dense mesh's soft silhouette spills past the outline (many sub-pixel faces add up
         // outside it), and BCE against a hard mask then shrinks the body (measured: a still
-        // video drifted 0.4 body heights away from the camera in 20 steps). The value is made
-        // the hard render of the same mesh; the gradient stays the soft one's.
+        // video drifted 0.4 body heights away from the camera in 20 steps). The values are the
+        // hard render of the same mesh, the gradient the soft one's (silhouette_mismatch).
         torch::Tensor hard;
         if (shading) {
           hard = lambert.mask.to(alpha.scalar_type());
@@ -338,9 +338,10 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
             }
           }
         }
-        alpha = alpha - (alpha.detach() - hard);
+        terms[1] = o.silhouette_weight * silhouette_mismatch(alpha, hard, obs.silhouettes.index_select(0, frames));
+      } else {
+        terms[1] = o.silhouette_weight * silhouette_bce(alpha, obs.silhouettes.index_select(0, frames));
       }
-      terms[1] = o.silhouette_weight * silhouette_bce(alpha, obs.silhouettes.index_select(0, frames));
     }
     if (shading) {
       ScopedTimer timer(result.timings, "term shading");

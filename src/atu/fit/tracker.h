@@ -5,7 +5,8 @@
 // T_t from a Trajectory (MLPs of the frame index, or per-frame parameters), Delta_t per-vertex
 // offsets; fitted to a video's smoothed landmarks and silhouettes by Adam over batches of
 // consecutive frames:
-//   L = w_j L_j (Geman-McClure reprojection) + w_sil L_sil (BCE of soft silhouettes)
+//   L = w_j L_j (Geman-McClure reprojection) + w_sil L_sil (the silhouette against the video's:
+//       squared error on the hard mask's values with the soft silhouette's gradient)
 //     + w_3d L_3d (Geman-McClure on hip-centred 3D landmarks vs BlazePose's metric ones, in
 //       camera axes, scaled to the body on frame 0; not in the paper)
 //     + w_shade L_shade (Charbonnier on the grey levels of the mesh rendered in the
@@ -76,12 +77,12 @@ struct TrackerOptions {
   bool offsets = false;           // per-vertex offsets Delta_t with ARAP (the paper's; ARAP doubles a step's time)
   double joint_weight = 1.0;
   // BlazePose's metric 3D landmarks, a depth cue the 2D term lacks (not in the paper). Their
-  // depth is biased by pose, so the weight is small: at 0.3 (and 600 iterations) it took the
-  // benchmark's boxing from 0.174 to 0.081 m MPJPE (its arms no longer swing behind the head)
-  // and the whole benchmark from 0.115 to 0.087 m; at 1 the acceleration error rose by
-  // 2 m/s^2 (README, Tracking).
-  double world_weight = 0.3;
-  double world_sigma = 0.1;       // Geman-McClure scale of that term, body heights
+  // depth is biased by pose, so the term is weak near its targets and reaches far (sigma):
+  // on the development set (README, Tracking; before the silhouette term had a gradient)
+  // sigma 0.2 gave MPJPE 0.066 m at weight 0.2 against 0.074 m at the previous 0.1 and 0.3;
+  // weight 0.1 gave 0.064 there but let the 5-s boxing's arms swing behind the head.
+  double world_weight = 0.2;
+  double world_sigma = 0.2;       // Geman-McClure scale of that term, body heights
   double silhouette_weight = 1.0;
   // The frames' shading against the mesh's in the conditioning look (fit/shading_term.h);
   // on by default: without it the development set's walk has MPJPE 0.080 m instead of
@@ -113,7 +114,9 @@ struct TrackerOptions {
   double offset_weight = 10.0;
   bool calibrate_landmarks = true;  // remove frame 0's landmark-vs-model bias from every frame
   double gm_sigma = 0.15;        // Geman-McClure scale, image heights (SMPLify: 100 px)
-  bool debias_silhouette = true;   // BCE on the hard mask's values with the soft silhouette's gradient
+  // The silhouette term on the hard mask's values with the soft silhouette's gradient
+  // (silhouette_mismatch); false: BCE of the soft silhouette, which shrinks a dense mesh.
+  bool debias_silhouette = true;
   render::SoftSilhouetteOptions silhouette{1.0, 1e-4, 1e-3};  // sigma in px^2 at the silhouettes' size
   int converge_window = 200;      // stop when the mean loss of a window improves < 0.1%; 0: never
   int log_every = 50;

@@ -32,6 +32,11 @@ torch::Tensor silhouette_bce(const torch::Tensor& alpha, const torch::Tensor& ta
   return -(target * a.log() + (1 - target) * (1 - a).log()).mean();
 }
 
+torch::Tensor silhouette_mismatch(const torch::Tensor& soft, const torch::Tensor& hard, const torch::Tensor& target) {
+  const torch::Tensor a = soft - soft.detach() + hard.to(soft.scalar_type());  // straight through
+  return (a - target).pow(2).mean();
+}
+
 torch::Tensor temporal_difference(const torch::Tensor& x) {
   if (x.size(0) < 2) return (x * 0).sum();
   return (x.slice(0, 1) - x.slice(0, 0, -1)).pow(2).mean();

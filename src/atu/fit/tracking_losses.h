@@ -27,6 +27,13 @@ torch::Tensor geman_mcclure_centred_3d(const torch::Tensor& model, const torch::
 // [0,1] (B,H,W) (eq. silhouette), with alpha clamped away from 0 and 1.
 torch::Tensor silhouette_bce(const torch::Tensor& alpha, const torch::Tensor& target);
 
+// The silhouette term on a debiased silhouette: the mean over pixels of (a - target)^2, where
+// a has the values of the hard render `hard` (B,H,W) in {0,1} and the gradient of the soft
+// silhouette `soft` (B,H,W); target (B,H,W) in [0,1]. Only pixels where the hard mask and the
+// target differ pull on the mesh, by 2 (hard - target) d soft. Not BCE: on 0/1 values BCE
+// needs its clamp, whose gradient is zero there (the tracker's silhouette term had none).
+torch::Tensor silhouette_mismatch(const torch::Tensor& soft, const torch::Tensor& hard, const torch::Tensor& target);
+
 // Mean squared first difference along dim 0 of a sequence x (T,...) of consecutive frames
 // (eq. temporal_reg); zero for a single frame.
 torch::Tensor temporal_difference(const torch::Tensor& x);

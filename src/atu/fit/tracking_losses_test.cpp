@@ -70,6 +70,23 @@ TEST(TrackingLosses, SilhouetteBceAndTemporal) {
   EXPECT_EQ(temporal_acceleration(x.slice(0, 0, 2)).item<double>(), 0.0);
 }
 
+TEST(TrackingLosses, SilhouetteMismatchPullsOnlyWhereTheHardMaskIsWrong) {
+  // Pixels: right inside, false positive, false negative, right outside.
+  const torch::Tensor target = torch::tensor({1.0, 0.0, 1.0, 0.0}, torch::kFloat64).view({1, 1, 4});
+  const torch::Tensor hard = torch::tensor({1.0, 1.0, 0.0, 0.0}, torch::kFloat64).view({1, 1, 4});
+  const torch::Tensor soft = torch::tensor({0.9, 0.6, 0.3, 0.1}, torch::kFloat64).view({1, 1, 4}).requires_grad_(true);
+  const torch::Tensor loss = silhouette_mismatch(soft, hard, target);
+  EXPECT_NEAR(loss.item<double>(), 2.0 / 4, 1e-12);  // the values are the hard mask's
+  loss.backward();
+  const torch::Tensor expected = torch::tensor({0.0, 0.5, -0.5, 0.0}, torch::kFloat64).view({1, 1, 4});  // 2 (hard - t) / 4
+  EXPECT_LT((soft.grad() - expected).abs().max().item<double>(), 1e-12);
+  // BCE on the same 0/1 values has no gradient at all (its clamp): why the tracker does not use it.
+  const torch::Tensor straight = soft - soft.detach() + hard;
+  soft.grad().zero_();
+  silhouette_bce(straight, target).backward();
+  EXPECT_EQ(soft.grad().abs().max().item<double>(), 0.0);
+}
+
 TEST(TrackingLosses, PolarRotationRecoversTheRotationOfAStretch) {
   torch::manual_seed(2);
   const torch::Tensor R = body::axis_angle_to_matrix(torch::randn({50, 3}));
