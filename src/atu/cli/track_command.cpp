@@ -24,6 +24,7 @@ namespace fs = std::filesystem;
 
 void add_tracker_options(CLI::App* sub, fit::TrackerOptions& t) {
   sub->add_option("--iterations", t.iterations, "Adam iterations (the paper: up to 4000)")->check(CLI::Range(1, 100000))->capture_default_str();
+  sub->add_option("--warmup-epochs", t.warmup_epochs, "Visits per frame of a warm-up on the 2D and 3D landmark terms alone (nothing rendered) before the full fit (0: none)")->check(CLI::Range(0.0, 10000.0))->capture_default_str();
   sub->add_option("--batch", t.batch, "Consecutive frames per step")->check(CLI::Range(1, 256))->capture_default_str();
   sub->add_option("--lr", t.learning_rate, "Learning rate of the trajectory MLPs")->capture_default_str();
   sub->add_option("--per-frame-lr", t.per_frame_learning_rate, "Learning rate of per-frame parameters and offsets")->capture_default_str();
@@ -114,7 +115,7 @@ void add_track_commands(CLI::App& app, Commands& commands) {
   tr->add_option("--sequences", b->sequences, "Sequence definition JSON (default: the built-in version 1 set)");
   tr->add_flag("--print-sequences", b->print_sequences, "Print the built-in sequence definition and exit");
   tr->add_option("--methods", b->bench.methods, "atu, per_frame, per_frame_smoothed, no_temporal (no first or second differences), no_acceleration, no_bending, no_pose_prior, "
-                 "no_world, no_shading, no_filter, no_twist, opt_parameters")->capture_default_str();
+                 "no_world, no_shading, no_filter, no_twist, no_warmup, opt_parameters")->capture_default_str();
   tr->add_option("--max-frames", b->bench.max_frames, "Cut every sequence to this many frames (quick runs)");
   tr->add_option("--width", b->bench.width, "Video and working width")->capture_default_str();
   tr->add_option("--height", b->bench.height, "Video and working height")->capture_default_str();

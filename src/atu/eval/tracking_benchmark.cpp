@@ -119,9 +119,11 @@ fit::TrackerOptions method_options(const std::string& method, const fit::Tracker
     o.output_smoothing_s = 0;  // the trajectory's output as the MLPs give it
   } else if (method == "no_twist") {
     o.twist_weight = 0;  // per-joint limits only
+  } else if (method == "no_warmup") {
+    o.warmup_epochs = 0;  // the full fit from the registration
   } else {
     fail(ErrorCode::kBadValue, kStage, "", "unknown method '{}' (atu, per_frame, per_frame_smoothed, no_temporal, "
-         "no_acceleration, no_bending, no_pose_prior, no_world, no_shading, no_filter, no_twist, opt_parameters)", method);
+         "no_acceleration, no_bending, no_pose_prior, no_world, no_shading, no_filter, no_twist, no_warmup, opt_parameters)", method);
   }
   return o;
 }

@@ -8,7 +8,8 @@
 // and vertices through a Gaussian filter, sigma 2 frames), and the ablations
 // "no_temporal" (neither temporal term), "no_acceleration", "no_bending", "no_pose_prior",
 // "no_shading", "no_world" (without the 3D-landmark term), "no_filter" (without the output
-// smoothing), "no_twist" (without the torso-twist limit), "opt_parameters" (per-frame
+// smoothing), "no_twist" (without the torso-twist limit), "no_warmup" (without the landmark
+// warm-up), "opt_parameters" (per-frame
 // parameters with the temporal terms and the filter).
 #pragma once
 

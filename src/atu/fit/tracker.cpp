@@ -153,8 +153,11 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
   std::vector<double> base_rates;
   for (auto& group : adam.param_groups()) base_rates.push_back(static_cast<torch::optim::AdamOptions&>(group.options()).lr());
   // The schedule is a function of the iteration alone, so a resumed run follows it too.
+  // The warm-up keeps the base rates; the cosine runs over the full fit's iterations.
+  const int warmup = o.warmup_epochs > 0 ? static_cast<int>(std::ceil(o.warmup_epochs * T / std::min(o.batch, T))) : 0;
+  const int total_iterations = warmup + o.iterations;
   const auto set_learning_rates = [&](int iteration) {
-    const double progress = o.iterations > 1 ? static_cast<double>(iteration) / (o.iterations - 1) : 1.0;
+    const double progress = o.iterations > 1 ? static_cast<double>(std::max(0, iteration - warmup)) / (o.iterations - 1) : 1.0;
     const double factor = o.learning_rate_end + (1 - o.learning_rate_end) * 0.5 * (1 + std::cos(M_PI * progress));
     for (size_t g = 0; g < base_rates.size(); ++g) {
       static_cast<torch::optim::AdamOptions&>(adam.param_groups()[g].options()).lr(base_rates[g] * factor);
@@ -276,10 +279,10 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
     std::filesystem::rename(tmp, o.checkpoint);
   };
 
-  Progress progress("tracking", o.iterations);
+  Progress progress("tracking", total_iterations);
   progress.set(start);
   int it = start;
-  for (; it < o.iterations; ++it) {
+  for (; it < total_iterations; ++it) {
     if (o.stop_after >= 0 && it - start >= o.stop_after) {
       result.interrupted = true;
       break;
@@ -287,11 +290,12 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
     const torch::Tensor frames = batch_frames(T, o.batch, o.seed, it);
     if (o.learning_rate_end != 1.0) set_learning_rates(it);
     const int64_t B = frames.size(0);
+    const bool warming_up = it < warmup;  // landmark terms only: no mesh, no render
     std::array<torch::Tensor, kTermCount> terms;
     Deformer::State s;
     {
-      ScopedTimer timer(result.timings, "deform (body + binding)");
-      s = deform(frames);
+      ScopedTimer timer(result.timings, warming_up ? "deform (body; warm-up)" : "deform (body + binding)");
+      s = deform(frames, !warming_up);
     }
     torch::Tensor lm;  // (B,33,3) the body's BlazePose points, for the 2D and the 3D term
     {
@@ -309,13 +313,13 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
                                                            o.world_sigma);
     }
     // The shading term's raster also gives the silhouette term's hard mask.
-    const bool shading = o.shading_weight > 0 && obs.intensity.defined();
+    const bool shading = !warming_up && o.shading_weight > 0 && obs.intensity.defined();
     LambertRender lambert;
     if (shading) {
       ScopedTimer timer(result.timings, "term shading (render)");
       lambert = render_lambert(s.mesh, faces, sil_camera, sil_h, sil_w, o.shading.shade);
     }
-    {
+    if (!warming_up) {
       ScopedTimer timer(result.timings, "term silhouette");
       torch::Tensor alpha = render::soft_silhouette(s.mesh, faces, {sil_camera}, sil_h, sil_w, o.silhouette);
       if (o.debias_silhouette) {
@@ -348,7 +352,7 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
       terms[10] = o.shading_weight * shading_loss(lambert, obs.intensity.index_select(0, frames),
                                                   obs.silhouettes.index_select(0, frames), o.shading);
     }
-    if (features && o.feature_weight > 0) {
+    if (!warming_up && features && o.feature_weight > 0) {
       ScopedTimer timer(result.timings, "term features");
       terms[2] = o.feature_weight * features(frames, s.mesh);
     }
@@ -384,7 +388,7 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
         terms[8] = terms[8] + o.twist_weight * body::torso_twist_loss(smpl, kMaxTorsoTwistDeg * M_PI / 180.0).mean();
       }
     }
-    if (arap) {
+    if (arap && !warming_up) {
       ScopedTimer timer(result.timings, "term arap");
       terms[6] = o.arap_weight * (*arap)(s.mesh);
     }
@@ -404,7 +408,7 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
     const double value = loss.item<double>();
     if (!std::isfinite(value)) fail(ErrorCode::kInternal, kStage, "", "the loss became {} at iteration {}", value, it);
     const int done = it + 1;
-    if (done % o.log_every == 0 || done == o.iterations) {
+    if (done % o.log_every == 0 || done == total_iterations) {
       TrackingLogEntry e;
       e.iteration = done;
       e.total = value;
@@ -418,8 +422,12 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
       progress.set_status(fmt::format("loss {:.4f}", value));
     }
     progress.set(done);
+    if (warming_up) {
+      if (o.checkpoint_every > 0 && done % o.checkpoint_every == 0) save_checkpoint(done);
+      continue;
+    }
     window_sum += value;
-    if (o.converge_window > 0 && done % o.converge_window == 0) {
+    if (o.converge_window > 0 && (done - warmup) % o.converge_window == 0) {
       const double mean = window_sum / o.converge_window;
       window_sum = 0;
       const bool converged = previous_window > 0 && (previous_window - mean) < 1e-3 * previous_window;

@@ -68,6 +68,13 @@ struct TrackerOptions {
   // The paper: up to 4000. 1200 tracked every benchmark sequence better than 600 (mean MPJPE
   // 0.087 -> 0.079 m) in about 5.4 minutes per 5-s sequence on 2 cores (the README).
   int iterations = 1200;
+  // Before those iterations, a warm-up on the landmark terms alone (2D and 3D, with the
+  // temporal, pose and limit terms; nothing rendered, so a step costs a sixth of a full one;
+  // not in the paper). Its length is in visits per frame (ceil(epochs * frames / batch)
+  // iterations), which is what a quick, frame-local motion needs: a knee lifted to hip height
+  // for 10 frames was not followed at 40 visits per frame and was at 130 (README, Tracking).
+  // 0: no warm-up.
+  double warmup_epochs = 100;
   int batch = 8;                 // consecutive frames per step
   double learning_rate = 1e-2;   // for the MLPs (the paper's 1e-3 needs its 4000 iterations)
   double per_frame_learning_rate = 3e-3;  // for TrajectoryKind::kPerFrame and the offsets (1e-2 drifts)

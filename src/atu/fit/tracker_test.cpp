@@ -118,6 +118,7 @@ TrackerOptions quick_options() {
   o.log_every = 10;
   o.world_weight = 0.0;  // each test turns on the terms it is about (the 3D landmarks: their own test)
   o.output_smoothing_s = 0.0;  // and the output filter
+  o.warmup_epochs = 0.0;       // and the landmark warm-up
   return o;
 }
 
@@ -275,6 +276,48 @@ TEST(Tracker, ResumedRunEndsLikeAnUninterruptedOne) {
   EXPECT_TRUE(torch::allclose(resumed.mesh_vertices, whole.mesh_vertices, 1e-5, 1e-6))
       << (resumed.mesh_vertices - whole.mesh_vertices).abs().max().item<double>();
   EXPECT_EQ(resumed.log.size(), whole.log.size());
+}
+
+TEST(Tracker, LandmarkWarmupMovesTheBodyWithoutRenderingAndResumesAcrossItsEnd) {
+  auto s = make_sequence();
+  if (!s) GTEST_SKIP() << "assimp-testmodels not installed";
+  const torch::Tensor rest_joints = normalise(s->model.smpl_joints(s->model.rest(s->model.zero_betas(1))), s->norm).expand_as(s->gt_joints);
+  TrackerOptions o = quick_options();
+  o.world_weight = 0.2;
+  o.warmup_epochs = 60;  // 8 frames in batches of 8: 60 iterations
+  o.iterations = 1;  // the last iteration renders; the warm-up alone must have moved the body
+  const TrackingResult warm = track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, s->obs, nullptr, o);
+  const double before = mpjpe(rest_joints, s->gt_joints), after = mpjpe(warm.body_joints, s->gt_joints);
+  std::printf("MPJPE (normalised units): registration held %.4f, after a 60-iteration landmark warm-up %.4f\n", before, after);
+  EXPECT_LT(after, 0.8 * before);
+  EXPECT_EQ(warm.iterations, 61);
+  ASSERT_EQ(warm.log.size(), 7u);  // every 10, and the last
+  for (size_t i = 0; i + 1 < warm.log.size(); ++i) {
+    EXPECT_EQ(warm.log[i].terms[1].second, 0.0) << "silhouette rendered at warm-up iteration " << warm.log[i].iteration;
+    EXPECT_GT(warm.log[i].terms[9].second, 0.0) << "no 3D term at warm-up iteration " << warm.log[i].iteration;
+  }
+  EXPECT_GT(warm.log.back().terms[1].second, 0.0);
+  EXPECT_EQ(warm.timings.entries().at("term silhouette").calls, 1);
+  EXPECT_LT((warm.body_joints[0] - s->gt_joints[0]).abs().max().item<double>(), 1e-4);  // frame 0 pinned
+  EXPECT_TRUE(torch::isfinite(warm.mesh_vertices).all().item<bool>());
+
+  // Killed after the warm-up's last checkpoint and resumed: as if never stopped.
+  const fs::path dir = atu::testing::fresh_temp_dir("tracker_warmup_resume");
+  o.warmup_epochs = 15;
+  o.iterations = 25;
+  o.checkpoint_every = 10;
+  o.checkpoint = dir / "a.pt";
+  const TrackingResult whole = track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, s->obs, nullptr, o);
+  o.checkpoint = dir / "b.pt";
+  o.stop_after = 18;  // the last checkpoint at 10, inside the warm-up
+  EXPECT_TRUE(track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, s->obs, nullptr, o).interrupted);
+  o.stop_after = -1;
+  o.resume = true;
+  const TrackingResult resumed = track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, s->obs, nullptr, o);
+  EXPECT_EQ(resumed.resumed_at, 10);
+  EXPECT_EQ(resumed.iterations, 40);
+  EXPECT_TRUE(torch::allclose(resumed.mesh_vertices, whole.mesh_vertices, 1e-5, 1e-6))
+      << (resumed.mesh_vertices - whole.mesh_vertices).abs().max().item<double>();
 }
 
 TEST(Tracker, FramesWithoutAPersonDropTheirLandmarksWithoutNaN) {
