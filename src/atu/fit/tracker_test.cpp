@@ -254,28 +254,34 @@ TEST(Tracker, OutputFilterLowersTheJitterOfTheTrackAndKeepsFrameZero) {
   EXPECT_TRUE(torch::isfinite(filtered.mesh_vertices).all().item<bool>());
 }
 
+// Runs `o` whole, then killed after `stop_after` iterations and resumed from its last
+// checkpoint; expects the resumed run to start at `resumed_at` and end as the whole one did.
+void expect_resume_ends_like_the_whole_run(const Sequence& s, TrackerOptions o, const std::string& name, int stop_after,
+                                           int resumed_at) {
+  const fs::path dir = atu::testing::fresh_temp_dir(name);
+  o.checkpoint = dir / "a.pt";
+  const TrackingResult whole = track(s.model, s.registration, s.binding, s.rest, s.model.data().faces, s.obs, nullptr, o);
+  o.checkpoint = dir / "b.pt";
+  o.stop_after = stop_after;
+  EXPECT_TRUE(track(s.model, s.registration, s.binding, s.rest, s.model.data().faces, s.obs, nullptr, o).interrupted);
+  o.stop_after = -1;
+  o.resume = true;
+  const TrackingResult resumed = track(s.model, s.registration, s.binding, s.rest, s.model.data().faces, s.obs, nullptr, o);
+  EXPECT_EQ(resumed.resumed_at, resumed_at);
+  EXPECT_EQ(resumed.iterations, whole.iterations);
+  EXPECT_TRUE(torch::allclose(resumed.mesh_vertices, whole.mesh_vertices, 1e-5, 1e-6))
+      << (resumed.mesh_vertices - whole.mesh_vertices).abs().max().item<double>();
+  EXPECT_EQ(resumed.log.size(), whole.log.size());
+}
+
 TEST(Tracker, ResumedRunEndsLikeAnUninterruptedOne) {
   auto s = make_sequence();
   if (!s) GTEST_SKIP() << "assimp-testmodels not installed";
-  const fs::path dir = atu::testing::fresh_temp_dir("tracker_resume");
   TrackerOptions o = quick_options();
   o.iterations = 40;
   o.checkpoint_every = 10;
   o.offsets = true;  // offsets and ARAP go through the checkpoint too
-  o.checkpoint = dir / "a.pt";
-  const TrackingResult whole = track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, s->obs, nullptr, o);
-  o.checkpoint = dir / "b.pt";
-  o.stop_after = 25;  // "killed" at 25: the last checkpoint is at 20
-  const TrackingResult killed = track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, s->obs, nullptr, o);
-  EXPECT_TRUE(killed.interrupted);
-  o.stop_after = -1;
-  o.resume = true;
-  const TrackingResult resumed = track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, s->obs, nullptr, o);
-  EXPECT_EQ(resumed.resumed_at, 20);
-  EXPECT_EQ(resumed.iterations, 40);
-  EXPECT_TRUE(torch::allclose(resumed.mesh_vertices, whole.mesh_vertices, 1e-5, 1e-6))
-      << (resumed.mesh_vertices - whole.mesh_vertices).abs().max().item<double>();
-  EXPECT_EQ(resumed.log.size(), whole.log.size());
+  expect_resume_ends_like_the_whole_run(*s, o, "tracker_resume", 25, 20);  // killed at 25: the last checkpoint is at 20
 }
 
 TEST(Tracker, LandmarkWarmupMovesTheBodyWithoutRenderingAndResumesAcrossItsEnd) {
@@ -302,22 +308,10 @@ TEST(Tracker, LandmarkWarmupMovesTheBodyWithoutRenderingAndResumesAcrossItsEnd) 
   EXPECT_TRUE(torch::isfinite(warm.mesh_vertices).all().item<bool>());
 
   // Killed after the warm-up's last checkpoint and resumed: as if never stopped.
-  const fs::path dir = atu::testing::fresh_temp_dir("tracker_warmup_resume");
   o.warmup_epochs = 15;
   o.iterations = 25;
   o.checkpoint_every = 10;
-  o.checkpoint = dir / "a.pt";
-  const TrackingResult whole = track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, s->obs, nullptr, o);
-  o.checkpoint = dir / "b.pt";
-  o.stop_after = 18;  // the last checkpoint at 10, inside the warm-up
-  EXPECT_TRUE(track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, s->obs, nullptr, o).interrupted);
-  o.stop_after = -1;
-  o.resume = true;
-  const TrackingResult resumed = track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, s->obs, nullptr, o);
-  EXPECT_EQ(resumed.resumed_at, 10);
-  EXPECT_EQ(resumed.iterations, 40);
-  EXPECT_TRUE(torch::allclose(resumed.mesh_vertices, whole.mesh_vertices, 1e-5, 1e-6))
-      << (resumed.mesh_vertices - whole.mesh_vertices).abs().max().item<double>();
+  expect_resume_ends_like_the_whole_run(*s, o, "tracker_warmup_resume", 18, 10);  // the checkpoint at 10 is inside the warm-up
 }
 
 TEST(Tracker, FramesWithoutAPersonDropTheirLandmarksWithoutNaN) {
