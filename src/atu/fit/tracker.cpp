@@ -422,12 +422,8 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
       progress.set_status(fmt::format("loss {:.4f}", value));
     }
     progress.set(done);
-    if (warming_up) {
-      if (o.checkpoint_every > 0 && done % o.checkpoint_every == 0) save_checkpoint(done);
-      continue;
-    }
-    window_sum += value;
-    if (o.converge_window > 0 && (done - warmup) % o.converge_window == 0) {
+    if (!warming_up) window_sum += value;  // convergence is judged on the full fit alone
+    if (!warming_up && o.converge_window > 0 && (done - warmup) % o.converge_window == 0) {
       const double mean = window_sum / o.converge_window;
       window_sum = 0;
       const bool converged = previous_window > 0 && (previous_window - mean) < 1e-3 * previous_window;

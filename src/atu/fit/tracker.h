@@ -69,7 +69,7 @@ struct TrackerOptions {
   // 0.087 -> 0.079 m) in about 5.4 minutes per 5-s sequence on 2 cores (the README).
   int iterations = 1200;
   // Before those iterations, a warm-up on the landmark terms alone (2D and 3D, with the
-  // temporal, pose and limit terms; nothing rendered, so a step costs a sixth of a full one;
+  // temporal, pose and limit terms; nothing rendered, so a step costs a small fraction of a full one;
   // not in the paper). Its length is in visits per frame (ceil(epochs * frames / batch)
   // iterations), which is what a quick, frame-local motion needs: a knee lifted to hip height
   // for 10 frames was not followed at 40 visits per frame and was at 130 (README, Tracking).
