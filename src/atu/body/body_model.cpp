@@ -22,11 +22,12 @@ torch::Tensor valid_tensor(const PointMap& map, torch::Device device) {
 BodyModel::BodyModel(BodyModelData data, torch::Dtype dtype, torch::Device device) : data_(std::move(data)) {
   data_.validate();
   const int64_t v = data_.num_vertices();
-  template_ = torch::from_blob(data_.template_vertices.data(), {v, 3}, torch::kFloat32).to(device, dtype).clone();
-  shape_dirs_t_ = to_tensor(data_.shape_directions, dtype, device).t().contiguous();
-  if (data_.pose_correctives.size() > 0) pose_dirs_t_ = to_tensor(data_.pose_correctives, dtype, device).t().contiguous();
+  all_vertices_.template_vertices =
+      torch::from_blob(data_.template_vertices.data(), {v, 3}, torch::kFloat32).to(device, dtype).clone();
+  all_vertices_.shape_dirs_t = to_tensor(data_.shape_directions, dtype, device).t().contiguous();
+  if (data_.pose_correctives.size() > 0) all_vertices_.pose_dirs_t = to_tensor(data_.pose_correctives, dtype, device).t().contiguous();
+  all_vertices_.weights = to_tensor(data_.skinning_weights, dtype, device);
   joint_regressor_ = to_tensor(data_.joint_regressor, dtype, device);
-  weights_ = to_tensor(data_.skinning_weights, dtype, device);
   faces_ = torch::from_blob(data_.faces.data(), {data_.faces.rows(), 3}, torch::kInt32).to(device, torch::kInt64).clone();
   parents_.assign(data_.parents.begin(), data_.parents.end());
   if (data_.smpl_joints.size() > 0) {
@@ -39,6 +40,29 @@ BodyModel::BodyModel(BodyModelData data, torch::Dtype dtype, torch::Device devic
     blaze_from_vertices_ = to_tensor(data_.blazepose.from_vertices, dtype, device);
     blazepose_valid_ = valid_tensor(data_.blazepose, device);
   }
+
+  // keypoints(): the vertices with a non-zero column in either map.
+  std::vector<int64_t> used;
+  for (int64_t i = 0; i < v; ++i) {
+    const bool smpl = data_.smpl_joints.size() > 0 && data_.smpl_joints.from_vertices.col(i).any();
+    const bool blaze = data_.blazepose.size() > 0 && data_.blazepose.from_vertices.col(i).any();
+    if (smpl || blaze) used.push_back(i);
+  }
+  keypoint_vertices_ = torch::tensor(used, torch::kInt64).to(device);
+  const int64_t s = num_shapes();
+  // Column c of a (.,3V) basis for vertex i, axis a is 3i + a.
+  const torch::Tensor columns = (keypoint_vertices_.unsqueeze(1) * 3 + torch::arange(3, keypoint_vertices_.options())).reshape({-1});
+  keypoint_set_.template_vertices = all_vertices_.template_vertices.index_select(0, keypoint_vertices_);
+  keypoint_set_.shape_dirs_t = all_vertices_.shape_dirs_t.index_select(1, columns);
+  if (all_vertices_.pose_dirs_t.defined()) keypoint_set_.pose_dirs_t = all_vertices_.pose_dirs_t.index_select(1, columns);
+  keypoint_set_.weights = all_vertices_.weights.index_select(0, keypoint_vertices_);
+  if (smpl_from_vertices_.defined()) smpl_from_keypoint_vertices_ = smpl_from_vertices_.index_select(1, keypoint_vertices_);
+  if (blaze_from_vertices_.defined()) blaze_from_keypoint_vertices_ = blaze_from_vertices_.index_select(1, keypoint_vertices_);
+  regressed_template_ = torch::matmul(joint_regressor_, all_vertices_.template_vertices);                  // (J,3)
+  regressed_shape_dirs_t_ = torch::matmul(joint_regressor_, all_vertices_.shape_dirs_t.t().reshape({v, 3 * s}))  // (J,3S)
+                                .view({-1, 3, s})
+                                .permute({2, 0, 1})
+                                .reshape({s, -1});  // (S,3J)
 }
 
 torch::Tensor BodyModel::zero_betas(int64_t batch) const { return torch::zeros({batch, num_shapes()}, options()); }
@@ -47,13 +71,12 @@ torch::Tensor BodyModel::zero_pose(int64_t batch) const { return torch::zeros({b
 BodyOutput BodyModel::rest(const torch::Tensor& betas) const {
   const int64_t b = betas.size(0);
   BodyOutput out;
-  out.vertices = template_.unsqueeze(0) + torch::matmul(betas, shape_dirs_t_).view({b, -1, 3});
+  out.vertices = all_vertices_.template_vertices.unsqueeze(0) + torch::matmul(betas, all_vertices_.shape_dirs_t).view({b, -1, 3});
   out.joints = torch::matmul(joint_regressor_, out.vertices);
   return out;
 }
 
-BodyOutput BodyModel::forward(const torch::Tensor& betas, const torch::Tensor& pose, const torch::Tensor& global_rotation,
-                              const torch::Tensor& translation, const torch::Tensor& scale) const {
+torch::Tensor BodyModel::rotations_of(const torch::Tensor& betas, const torch::Tensor& pose) const {
   const int64_t b = betas.size(0);
   const int64_t nj = num_joints();
   if (betas.dim() != 2 || betas.size(1) != num_shapes()) {
@@ -68,15 +91,19 @@ BodyOutput BodyModel::forward(const torch::Tensor& betas, const torch::Tensor& p
     fail(ErrorCode::kBadValue, "body model", data_.name, "pose must be (B,{},3) or (B,{},3,3), got {}", nj, nj, c10::str(pose.sizes()));
   }
   if (pose.size(0) != b) fail(ErrorCode::kBadValue, "body model", data_.name, "pose and betas differ in batch size");
+  return rotations;
+}
 
-  const BodyOutput rest_shape = rest(betas);
-  torch::Tensor posed = rest_shape.vertices;
-  if (pose_dirs_t_.defined()) {
+BodyOutput BodyModel::skin(const SkinningSet& set, const torch::Tensor& rest_vertices, const torch::Tensor& rotations,
+                           const torch::Tensor& joints0) const {
+  const int64_t b = rest_vertices.size(0);
+  const int64_t nj = num_joints();
+  torch::Tensor posed = rest_vertices;
+  if (set.pose_dirs_t.defined()) {
     const torch::Tensor eye = torch::eye(3, options());
     const torch::Tensor feature = (rotations.narrow(1, 1, nj - 1) - eye).reshape({b, -1});
-    posed = posed + torch::matmul(feature, pose_dirs_t_).view({b, -1, 3});
+    posed = posed + torch::matmul(feature, set.pose_dirs_t).view({b, -1, 3});
   }
-  const torch::Tensor& joints0 = rest_shape.joints;  // (B,J,3)
 
   // Kinematic chain: global rotation and position of each joint.
   std::vector<torch::Tensor> global_r(static_cast<size_t>(nj)), global_t(static_cast<size_t>(nj));
@@ -97,25 +124,61 @@ BodyOutput BodyModel::forward(const torch::Tensor& betas, const torch::Tensor& p
   const torch::Tensor gt = torch::stack(global_t, 1);  // (B,J,3)
   // Skinning transforms remove the rest position: x -> G_r (x - j0) + G_t.
   const torch::Tensor skin_t = gt - torch::matmul(gr, joints0.unsqueeze(-1)).squeeze(-1);  // (B,J,3)
-  const torch::Tensor blended_r = torch::matmul(weights_, gr.reshape({b, nj, 9})).view({b, -1, 3, 3});  // (B,V,3,3)
-  const torch::Tensor blended_t = torch::matmul(weights_, skin_t);                                     // (B,V,3)
-  torch::Tensor vertices = torch::matmul(blended_r, posed.unsqueeze(-1)).squeeze(-1) + blended_t;
-  torch::Tensor joints = gt;
+  const torch::Tensor blended_r = torch::matmul(set.weights, gr.reshape({b, nj, 9})).view({b, -1, 3, 3});  // (B,K,3,3)
+  const torch::Tensor blended_t = torch::matmul(set.weights, skin_t);                                     // (B,K,3)
+  return {torch::matmul(blended_r, posed.unsqueeze(-1)).squeeze(-1) + blended_t, gt};
+}
 
+BodyOutput BodyModel::to_world(BodyOutput out, const torch::Tensor& global_rotation, const torch::Tensor& translation,
+                               const torch::Tensor& scale) const {
   if (global_rotation.defined()) {
-    vertices = torch::matmul(vertices, global_rotation.transpose(1, 2));
-    joints = torch::matmul(joints, global_rotation.transpose(1, 2));
+    out.vertices = torch::matmul(out.vertices, global_rotation.transpose(1, 2));
+    out.joints = torch::matmul(out.joints, global_rotation.transpose(1, 2));
   }
   if (scale.defined()) {
-    const torch::Tensor s = scale.reshape({b, 1, 1});
-    vertices = vertices * s;
-    joints = joints * s;
+    const torch::Tensor s = scale.reshape({-1, 1, 1});
+    out.vertices = out.vertices * s;
+    out.joints = out.joints * s;
   }
   if (translation.defined()) {
-    vertices = vertices + translation.unsqueeze(1);
-    joints = joints + translation.unsqueeze(1);
+    out.vertices = out.vertices + translation.unsqueeze(1);
+    out.joints = out.joints + translation.unsqueeze(1);
   }
-  return {vertices, joints};
+  return out;
+}
+
+BodyOutput BodyModel::forward(const torch::Tensor& betas, const torch::Tensor& pose, const torch::Tensor& global_rotation,
+                              const torch::Tensor& translation, const torch::Tensor& scale) const {
+  const torch::Tensor rotations = rotations_of(betas, pose);
+  const BodyOutput rest_shape = rest(betas);
+  return to_world(skin(all_vertices_, rest_shape.vertices, rotations, rest_shape.joints), global_rotation, translation, scale);
+}
+
+BodyKeypoints BodyModel::keypoints(const torch::Tensor& betas, const torch::Tensor& pose, const torch::Tensor& global_rotation,
+                                   const torch::Tensor& translation, const torch::Tensor& scale) const {
+  const torch::Tensor rotations = rotations_of(betas, pose);
+  const int64_t b = betas.size(0);
+  const torch::Tensor rest_vertices =
+      keypoint_set_.template_vertices.unsqueeze(0) + torch::matmul(betas, keypoint_set_.shape_dirs_t).view({b, -1, 3});
+  const torch::Tensor joints0 = regressed_template_.unsqueeze(0) + torch::matmul(betas, regressed_shape_dirs_t_).view({b, -1, 3});
+  const BodyOutput out = to_world(skin(keypoint_set_, rest_vertices, rotations, joints0), global_rotation, translation, scale);
+  BodyKeypoints k;
+  k.joints = out.joints;
+  if (smpl_from_joints_.defined()) {
+    k.smpl = torch::matmul(smpl_from_joints_, out.joints) + torch::matmul(smpl_from_keypoint_vertices_, out.vertices);
+  }
+  if (blaze_from_joints_.defined()) {
+    k.blazepose = torch::matmul(blaze_from_joints_, out.joints) + torch::matmul(blaze_from_keypoint_vertices_, out.vertices);
+  }
+  return k;
+}
+
+BodyKeypoints BodyModel::keypoints_of(const BodyOutput& output) const {
+  BodyKeypoints k;
+  k.joints = output.joints;
+  if (smpl_from_joints_.defined()) k.smpl = smpl_joints(output);
+  if (blaze_from_joints_.defined()) k.blazepose = blazepose_landmarks(output);
+  return k;
 }
 
 torch::Tensor BodyModel::smpl_joints(const BodyOutput& output) const {

@@ -4,6 +4,7 @@
 
 #include <random>
 
+#include "atu/body/default_body.h"
 #include "atu/body/rotation.h"
 #include "atu/body/test_models.h"
 #include "atu/core/error.h"
@@ -170,11 +171,77 @@ TEST(BodyModel, GradientsMatchFiniteDifferences) {
   }
 }
 
+// A chain model (with pose correctives, which the default body lacks) given small SMPL and
+// BlazePose maps that read both joints and vertices.
+BodyModelData chain_model_with_point_maps() {
+  BodyModelData m = testing::chain_model(4, 3, /*pose_correctives=*/true, 13);
+  const int v = m.num_vertices(), j = m.num_joints();
+  const auto map_of = [&](int points) {
+    PointMap map;
+    for (int k = 0; k < points; ++k) map.names.push_back("p" + std::to_string(k));
+    map.from_joints = MatXf::Zero(points, j);
+    map.from_vertices = MatXf::Zero(points, v);
+    map.valid.assign(static_cast<size_t>(points), 1);
+    return map;
+  };
+  m.smpl_joints = map_of(3);
+  m.smpl_joints.from_joints(0, 1) = 1;
+  m.smpl_joints.from_vertices(1, 2) = 0.25f;
+  m.smpl_joints.from_vertices(1, v - 1) = 0.75f;
+  m.smpl_joints.from_joints(2, 3) = 0.5f;
+  m.smpl_joints.from_vertices(2, v / 2) = 0.5f;
+  m.blazepose = map_of(2);
+  m.blazepose.from_vertices(0, 5) = 1;
+  m.blazepose.from_joints(1, 0) = 1;
+  return m;
+}
+
+// keypoints() skins a few vertices only; its points and their gradients are those of the
+// whole mesh's forward pass.
+void expect_keypoints_equal_the_full_forward_pass(const BodyModelData& data) {
+  const BodyModel model(data, torch::kFloat64);
+  torch::manual_seed(4);
+  const auto o = torch::TensorOptions().dtype(torch::kFloat64);
+  const int64_t b = 3;
+  std::vector<torch::Tensor> inputs = {torch::randn({b, model.num_shapes()}, o), torch::randn({b, model.num_joints(), 3}, o) * 0.4,
+                                       torch::randn({b, 3}, o) * 0.5, torch::randn({b, 3}, o), torch::rand({b}, o) + 0.5};
+  for (auto& x : inputs) x.requires_grad_(true);
+  const torch::Tensor rotation = axis_angle_to_matrix(inputs[2]);
+  const BodyKeypoints full = model.keypoints_of(model.forward(inputs[0], inputs[1], rotation, inputs[3], inputs[4]));
+  const BodyKeypoints fast = model.keypoints(inputs[0], inputs[1], rotation, inputs[3], inputs[4]);
+  ASSERT_TRUE(fast.smpl.defined() && fast.blazepose.defined());
+  EXPECT_TRUE(torch::allclose(fast.joints, full.joints, 0, 1e-10));
+  EXPECT_TRUE(torch::allclose(fast.smpl, full.smpl, 0, 1e-10));
+  EXPECT_TRUE(torch::allclose(fast.blazepose, full.blazepose, 0, 1e-10));
+  const torch::Tensor w_smpl = torch::randn_like(full.smpl), w_blaze = torch::randn_like(full.blazepose);
+  const auto grads_of = [&](const BodyKeypoints& k) {
+    return torch::autograd::grad({(k.smpl * w_smpl).sum() + (k.blazepose * w_blaze).sum()}, inputs, {}, /*retain_graph=*/true);
+  };
+  const auto g_full = grads_of(full), g_fast = grads_of(fast);
+  const char* names[] = {"betas", "pose", "global rotation", "translation", "scale"};
+  for (size_t k = 0; k < inputs.size(); ++k) {
+    EXPECT_TRUE(torch::allclose(g_fast[k], g_full[k], 1e-9, 1e-9)) << names[k];
+  }
+}
+
+TEST(BodyModel, KeypointsEqualTheFullForwardPassAndItsGradients) {
+  const BodyModelData chain = chain_model_with_point_maps();
+  EXPECT_EQ(BodyModel(chain).keypoint_vertices().size(0), 4);  // vertices 2, 5, v/2 and v-1
+  expect_keypoints_equal_the_full_forward_pass(chain);
+
+  const BodyModelData body = default_body();
+  const BodyModel model(body);
+  EXPECT_GT(model.keypoint_vertices().size(0), 0);
+  EXPECT_LT(model.keypoint_vertices().size(0), model.num_vertices() / 50);
+  expect_keypoints_equal_the_full_forward_pass(body);
+}
+
 TEST(BodyModel, BadShapesAreErrors) {
   const BodyModel model(testing::chain_model());
   EXPECT_THROW(model.forward(torch::zeros({1, 2}), model.zero_pose(1)), Error);
   EXPECT_THROW(model.forward(model.zero_betas(1), torch::zeros({1, 3, 3})), Error);
   EXPECT_THROW(model.forward(model.zero_betas(2), model.zero_pose(1)), Error);
+  EXPECT_THROW(model.keypoints(model.zero_betas(2), model.zero_pose(1)), Error);
 }
 
 }  // namespace

@@ -60,27 +60,32 @@ class Deformer {
   }
   struct State {
     torch::Tensor pose, rotation, translation;  // (B,J,3), (B,3,3), (B,3)
-    body::BodyOutput body;
-    torch::Tensor mesh;  // (B,V,3)
+    body::BodyKeypoints points;                 // joints (B,J,3), smpl (B,24,3), blazepose (B,33,3)
+    body::BodyOutput body;                      // with the mesh only
+    torch::Tensor mesh;                         // (B,V,3), with the mesh only
   };
   State operator()(const torch::Tensor& frames, bool with_mesh = true) {
     return from_residuals(frames, trajectory_->forward(frames), with_mesh);
   }
   // The state of frames (B) from given trajectory residuals (the trajectory's, filtered).
+  // Without the mesh only the keypoints are skinned (BodyModel::keypoints).
   State from_residuals(const torch::Tensor& frames, const TrajectoryOutput& d, bool with_mesh = true) {
     const int64_t B = frames.size(0);
     State s;
     s.pose = pose0_ + d.pose_delta;
     s.rotation = torch::matmul(body::axis_angle_to_matrix(d.rotation_delta), rotation0_);
     s.translation = translation0_ + d.translation_delta;
+    if (!with_mesh) {
+      s.points = model_.keypoints(betas_.expand({B, -1}), s.pose, s.rotation, s.translation, torch::full({B}, scale_));
+      return s;
+    }
     s.body = model_.forward(betas_.expand({B, -1}), s.pose, s.rotation, s.translation, torch::full({B}, scale_));
-    if (with_mesh) {
-      s.mesh = apply_binding(binding_, s.body.vertices, model_.data().faces);
-      if (offsets_.defined()) {
-        torch::Tensor delta = offsets_.index_select(0, frames);
-        if (pin_first_frame_) delta = delta * (frames != 0).to(delta.scalar_type()).view({B, 1, 1});
-        s.mesh = s.mesh + delta;
-      }
+    s.points = model_.keypoints_of(s.body);
+    s.mesh = apply_binding(binding_, s.body.vertices, model_.data().faces);
+    if (offsets_.defined()) {
+      torch::Tensor delta = offsets_.index_select(0, frames);
+      if (pin_first_frame_) delta = delta * (frames != 0).to(delta.scalar_type()).view({B, 1, 1});
+      s.mesh = s.mesh + delta;
     }
     return s;
   }
@@ -96,8 +101,11 @@ class Deformer {
   float scale_ = 1;
 };
 
-void check_inputs(const Binding& binding, const MatX3f& mesh_vertices,
+void check_inputs(const body::BodyModel& model, const Binding& binding, const MatX3f& mesh_vertices,
                   const TrackingObservations& obs) {
+  if (!model.blazepose_valid().defined() || !model.smpl_joints_valid().defined()) {
+    fail(ErrorCode::kBadValue, kStage, model.data().name, "the body model needs SMPL joint and BlazePose landmark maps");
+  }
   if (static_cast<Eigen::Index>(binding.face.size()) != mesh_vertices.rows()) {
     fail(ErrorCode::kBadValue, kStage, "", "the binding has {} vertices, the mesh {}", binding.face.size(),
          mesh_vertices.rows());
@@ -133,7 +141,7 @@ void check_inputs(const Binding& binding, const MatX3f& mesh_vertices,
 TrackingResult track(const body::BodyModel& model, const Registration& registration, const Binding& binding,
                      const MatX3f& mesh_vertices, const MatX3i& mesh_faces, const TrackingObservations& obs,
                      const body::PosePrior* prior, const TrackerOptions& o, const FeatureTerm& features) {
-  check_inputs(binding, mesh_vertices, obs);
+  check_inputs(model, binding, mesh_vertices, obs);
   torch::manual_seed(o.seed);
   const int T = obs.frames(), J = model.num_joints();
   TrackingResult result;
@@ -184,7 +192,7 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
   if (o.calibrate_landmarks) {
     torch::NoGradGuard no_grad;
     const Deformer::State s0 = deform(torch::zeros({1}, torch::kInt64), false);
-    const torch::Tensor px = render::project_vertices(model.blazepose_landmarks(s0.body), {obs.camera}).pixels[0];  // (33,2)
+    const torch::Tensor px = render::project_vertices(s0.points.blazepose, {obs.camera}).pixels[0];  // (33,2)
     const torch::Tensor seen = (obs.landmarks[0].select(1, 2) > 0).to(torch::kFloat32) * landmark_valid[0];     // (33)
     const torch::Tensor bias = (obs.landmarks[0].slice(1, 0, 2) - px) * seen.unsqueeze(1);
     observed_landmarks.slice(2, 0, 2).sub_(bias.unsqueeze(0));
@@ -200,7 +208,7 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
   if (o.world_weight > 0 && obs.world_landmarks.defined()) {
     torch::NoGradGuard no_grad;
     const Deformer::State s0 = deform(torch::zeros({1}, torch::kInt64), false);
-    const torch::Tensor model0 = torch::matmul(model.blazepose_landmarks(s0.body)[0], cam_rotation.t());
+    const torch::Tensor model0 = torch::matmul(s0.points.blazepose[0], cam_rotation.t());
     const WorldLandmarkTargets targets = make_world_landmark_targets(
         obs.world_landmarks, obs.landmarks.select(2, 2) * landmark_valid, model0, kPoseHoldBodyHeights);
     if (!targets.points.defined()) {
@@ -294,14 +302,14 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
     std::array<torch::Tensor, kTermCount> terms;
     Deformer::State s;
     {
-      ScopedTimer timer(result.timings, warming_up ? "deform (body; warm-up)" : "deform (body + binding)");
+      ScopedTimer timer(result.timings, warming_up ? "deform (keypoints; warm-up)" : "deform (body + binding)");
       s = deform(frames, !warming_up);
     }
     torch::Tensor lm;  // (B,33,3) the body's BlazePose points, for the 2D and the 3D term
     {
       ScopedTimer timer(result.timings, "term joints");
       const torch::Tensor observed = observed_landmarks.index_select(0, frames);
-      lm = model.blazepose_landmarks(s.body);
+      lm = s.points.blazepose;
       const torch::Tensor px = render::project_vertices(lm, {obs.camera}).pixels;
       terms[0] = o.joint_weight * geman_mcclure_landmarks(px, observed.slice(2, 0, 2), observed.select(2, 2) * landmark_valid,
                                                           obs.camera.height, o.gm_sigma);
@@ -357,7 +365,7 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
       terms[2] = o.feature_weight * features(frames, s.mesh);
     }
     torch::Tensor joints;  // (B,24,3), for both temporal terms
-    if (o.temporal_weight > 0 || o.acceleration_weight > 0) joints = model.smpl_joints(s.body);
+    if (o.temporal_weight > 0 || o.acceleration_weight > 0) joints = s.points.smpl;
     if (o.temporal_weight > 0) {
       ScopedTimer timer(result.timings, "term temporal");
       terms[3] = o.temporal_weight * (temporal_difference(s.translation) + temporal_difference(s.rotation) +
@@ -384,8 +392,7 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
       ScopedTimer timer(result.timings, "term limits");
       terms[8] = o.limit_weight * body::joint_limit_loss(limits, s.pose).mean();
       if (o.twist_weight > 0 && twist_defined) {
-        const torch::Tensor smpl = joints.defined() ? joints : model.smpl_joints(s.body);
-        terms[8] = terms[8] + o.twist_weight * body::torso_twist_loss(smpl, kMaxTorsoTwistDeg * M_PI / 180.0).mean();
+        terms[8] = terms[8] + o.twist_weight * body::torso_twist_loss(s.points.smpl, kMaxTorsoTwistDeg * M_PI / 180.0).mean();
       }
     }
     if (arap && !warming_up) {
@@ -473,7 +480,7 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
     rotation.push_back(s.rotation);
     translation.push_back(s.translation);
     body_v.push_back(s.body.vertices);
-    joints.push_back(model.smpl_joints(s.body));
+    joints.push_back(s.points.smpl);
     mesh.push_back(s.mesh);
   }
   result.betas = registration.betas.clone();
