@@ -33,6 +33,7 @@ void add_tracker_options(CLI::App* sub, fit::TrackerOptions& t) {
   sub->add_option("--joint-weight", t.joint_weight, "Weight of the landmark term")->capture_default_str();
   sub->add_option("--world-weight", t.world_weight, "Weight of the 3D term on BlazePose's metric landmarks (0: off, as in the paper)")->capture_default_str();
   sub->add_option("--world-sigma", t.world_sigma, "Geman-McClure scale of the 3D landmark term, body heights")->capture_default_str();
+  sub->add_option("--world-dead-zone", t.world_dead_zone, "Distance, body heights, within which the 3D landmark term does not pull (0: none)")->check(CLI::Range(0.0, 1.0))->capture_default_str();
   sub->add_option("--silhouette-weight", t.silhouette_weight, "Weight of the silhouette term")->capture_default_str();
   sub->add_option("--shading-weight", t.shading_weight, "Weight of the shading term: the mesh in the conditioning look against the frames' grey levels (0: off, as in the paper)")->capture_default_str();
   sub->add_option("--temporal-weight", t.temporal_weight, "Weight of the temporal term")->capture_default_str();

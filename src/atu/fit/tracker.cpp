@@ -318,7 +318,7 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
       ScopedTimer timer(result.timings, "term world");
       terms[9] = o.world_weight * geman_mcclure_centred_3d(torch::matmul(lm, cam_rotation.t()), observed_world.index_select(0, frames),
                                                            world_confidence.index_select(0, frames), kLeftHip, kRightHip,
-                                                           o.world_sigma);
+                                                           o.world_sigma, o.world_dead_zone);
     }
     // The shading term's raster also gives the silhouette term's hard mask.
     const bool shading = !warming_up && o.shading_weight > 0 && obs.intensity.defined();
@@ -407,7 +407,7 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
       if (t.defined()) loss = loss + t;
     }
     {
-      ScopedTimer timer(result.timings, "backward + step");
+      ScopedTimer timer(result.timings, warming_up ? "backward + step (warm-up)" : "backward + step");
       adam.zero_grad();
       loss.backward();
       adam.step();

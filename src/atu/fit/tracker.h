@@ -90,6 +90,11 @@ struct TrackerOptions {
   // weight 0.1 gave 0.064 there but let the 5-s boxing's arms swing behind the head.
   double world_weight = 0.2;
   double world_sigma = 0.2;       // Geman-McClure scale of that term, body heights
+  // Distance, body heights (0.03: about 5 cm), within which that term does not pull: BlazePose's
+  // depth bias (its knees and ankles 5-12 cm behind the truth relative to the hips over the
+  // benchmark's frames) then no longer drags the legs back, while forks far off are still
+  // pulled; on the development set MPJPE 0.0625 -> 0.0586 m (README, Tracking).
+  double world_dead_zone = 0.03;
   double silhouette_weight = 1.0;
   // The frames' shading against the mesh's in the conditioning look (fit/shading_term.h);
   // on by default: without it the development set's walk has MPJPE 0.080 m instead of

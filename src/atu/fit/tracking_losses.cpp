@@ -16,11 +16,14 @@ torch::Tensor geman_mcclure_landmarks(const torch::Tensor& projected, const torc
 }
 
 torch::Tensor geman_mcclure_centred_3d(const torch::Tensor& model, const torch::Tensor& observed,
-                                       const torch::Tensor& confidence, int64_t left_hip, int64_t right_hip, double sigma) {
+                                       const torch::Tensor& confidence, int64_t left_hip, int64_t right_hip, double sigma,
+                                       double dead_zone) {
   const auto centred = [&](const torch::Tensor& x) {
     return x - 0.5 * (x.select(1, left_hip) + x.select(1, right_hip)).unsqueeze(1);
   };
-  const torch::Tensor r2 = (centred(model) - centred(observed)).pow(2).sum(-1);
+  torch::Tensor r2 = (centred(model) - centred(observed)).pow(2).sum(-1);
+  // The clamp keeps sqrt's gradient finite at r = 0 (inside the zone, where none flows).
+  if (dead_zone > 0) r2 = (r2.clamp_min(1e-12).sqrt() - dead_zone).clamp_min(0).pow(2);
   const torch::Tensor rho = r2 / (r2 + sigma * sigma);
   const torch::Tensor total = confidence.sum();
   if (total.item<double>() <= 0) return (model * 0).sum();

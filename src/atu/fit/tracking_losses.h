@@ -19,9 +19,12 @@ torch::Tensor geman_mcclure_landmarks(const torch::Tensor& projected, const torc
 // Geman-McClure term on hip-centred 3D landmarks: rho(r) = r^2 / (r^2 + sigma^2) of the
 // distance r (body heights) between model (B,K,3) and observed (B,K,3) points, each set first
 // centred on the midpoint of its points left_hip and right_hip, weighted by confidence (B,K)
-// and averaged over the confident points. Zero when nothing is observed.
+// and averaged over the confident points. Zero when nothing is observed. With dead_zone > 0
+// (body heights) rho takes r - dead_zone instead, and zero within it: the term then leaves
+// alone what lies within the targets' bias and pulls only on points far off.
 torch::Tensor geman_mcclure_centred_3d(const torch::Tensor& model, const torch::Tensor& observed,
-                                       const torch::Tensor& confidence, int64_t left_hip, int64_t right_hip, double sigma);
+                                       const torch::Tensor& confidence, int64_t left_hip, int64_t right_hip, double sigma,
+                                       double dead_zone = 0);
 
 // Mean binary cross-entropy between a soft silhouette alpha (B,H,W) and a target mask in
 // [0,1] (B,H,W) (eq. silhouette), with alpha clamped away from 0 and 1.

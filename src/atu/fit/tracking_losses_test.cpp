@@ -58,6 +58,33 @@ TEST(TrackingLosses, CentredGemanMcClureIgnoresWhereTheHipsAreAndHasFiniteDiffer
       [&](const torch::Tensor& x) { return geman_mcclure_centred_3d(x, observed, c, 0, 1, 0.05); }, p);
 }
 
+TEST(TrackingLosses, CentredGemanMcClureDeadZoneIgnoresNearPointsAndShiftsFarOnes) {
+  torch::manual_seed(4);
+  const torch::Tensor observed = torch::randn({2, 6, 3}, torch::kFloat64) * 0.2;
+  const torch::Tensor one = torch::zeros({2, 6}, torch::kFloat64);
+  one[0][3] = 1;
+  // 0.04 off inside a zone of 0.05: zero, and no gradient; 0.15 off: rho of 0.1 (sigma 0.1) = 1/2.
+  torch::Tensor near = observed.clone();
+  near[0][3][2] += 0.04;
+  near.requires_grad_(true);
+  const torch::Tensor inside = geman_mcclure_centred_3d(near, observed, one, 0, 1, 0.1, 0.05);
+  EXPECT_NEAR(inside.item<double>(), 0.0, 1e-12);
+  inside.backward();
+  EXPECT_EQ(near.grad().abs().max().item<double>(), 0.0);
+  torch::Tensor far = observed.clone();
+  far[0][3][2] += 0.15;
+  EXPECT_NEAR(geman_mcclure_centred_3d(far, observed, one, 0, 1, 0.1, 0.05).item<double>(), 0.5, 1e-9);
+  // Exactly on the targets: finite, zero gradient (sqrt at 0 is clamped).
+  const torch::Tensor same = observed.clone().requires_grad_(true);
+  geman_mcclure_centred_3d(same, observed, one, 0, 1, 0.1, 0.05).backward();
+  EXPECT_TRUE(torch::isfinite(same.grad()).all().item<bool>());
+
+  const torch::Tensor c = torch::rand({2, 6}, torch::kFloat64);
+  const torch::Tensor p = (observed + torch::randn({2, 6, 3}, torch::kFloat64) * 0.1).requires_grad_(true);
+  expect_gradient_matches_finite_differences(
+      [&](const torch::Tensor& x) { return geman_mcclure_centred_3d(x, observed, c, 0, 1, 0.05, 0.03); }, p);
+}
+
 TEST(TrackingLosses, SilhouetteBceAndTemporal) {
   const torch::Tensor target = torch::tensor({1.0f, 0.0f}).view({1, 1, 2});
   EXPECT_LT(silhouette_bce(target, target).item<double>(), 1e-3);
