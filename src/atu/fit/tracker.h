@@ -93,7 +93,9 @@ struct TrackerOptions {
   // Distance, body heights (0.03: about 5 cm), within which that term does not pull: BlazePose's
   // depth bias (its knees and ankles 5-12 cm behind the truth relative to the hips over the
   // benchmark's frames) then no longer drags the legs back, while forks far off are still
-  // pulled; on the development set MPJPE 0.0625 -> 0.0586 m (README, Tracking).
+  // pulled; on the development set MPJPE 0.0625 -> 0.0586 m, on the whole benchmark 0.0663 ->
+  // 0.0652 m, five sequences better and the jump 10 mm worse (its BlazePose legs are nearly
+  // unbiased, so the zone drops real information there; README, Tracking).
   double world_dead_zone = 0.03;
   double silhouette_weight = 1.0;
   // The frames' shading against the mesh's in the conditioning look (fit/shading_term.h);
