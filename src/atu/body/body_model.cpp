@@ -17,6 +17,12 @@ torch::Tensor valid_tensor(const PointMap& map, torch::Device device) {
   return torch::from_blob(v.data(), {static_cast<int64_t>(v.size())}, torch::kUInt8).to(device).to(torch::kBool).clone();
 }
 
+// The points (B,K,3) of a point map: from_joints (K,J) times joints plus from_vertices (K,V')
+// times the output's vertices (all of them, or the keypoint subset they were skinned for).
+torch::Tensor map_points(const torch::Tensor& from_joints, const torch::Tensor& from_vertices, const BodyOutput& output) {
+  return torch::matmul(from_joints, output.joints) + torch::matmul(from_vertices, output.vertices);
+}
+
 }  // namespace
 
 BodyModel::BodyModel(BodyModelData data, torch::Dtype dtype, torch::Device device) : data_(std::move(data)) {
@@ -164,12 +170,8 @@ BodyKeypoints BodyModel::keypoints(const torch::Tensor& betas, const torch::Tens
   const BodyOutput out = to_world(skin(keypoint_set_, rest_vertices, rotations, joints0), global_rotation, translation, scale);
   BodyKeypoints k;
   k.joints = out.joints;
-  if (smpl_from_joints_.defined()) {
-    k.smpl = torch::matmul(smpl_from_joints_, out.joints) + torch::matmul(smpl_from_keypoint_vertices_, out.vertices);
-  }
-  if (blaze_from_joints_.defined()) {
-    k.blazepose = torch::matmul(blaze_from_joints_, out.joints) + torch::matmul(blaze_from_keypoint_vertices_, out.vertices);
-  }
+  if (smpl_from_joints_.defined()) k.smpl = map_points(smpl_from_joints_, smpl_from_keypoint_vertices_, out);
+  if (blaze_from_joints_.defined()) k.blazepose = map_points(blaze_from_joints_, blaze_from_keypoint_vertices_, out);
   return k;
 }
 
@@ -183,12 +185,12 @@ BodyKeypoints BodyModel::keypoints_of(const BodyOutput& output) const {
 
 torch::Tensor BodyModel::smpl_joints(const BodyOutput& output) const {
   if (!smpl_from_joints_.defined()) fail(ErrorCode::kInternal, "body model", data_.name, "no SMPL joint map");
-  return torch::matmul(smpl_from_joints_, output.joints) + torch::matmul(smpl_from_vertices_, output.vertices);
+  return map_points(smpl_from_joints_, smpl_from_vertices_, output);
 }
 
 torch::Tensor BodyModel::blazepose_landmarks(const BodyOutput& output) const {
   if (!blaze_from_joints_.defined()) fail(ErrorCode::kInternal, "body model", data_.name, "no BlazePose map");
-  return torch::matmul(blaze_from_joints_, output.joints) + torch::matmul(blaze_from_vertices_, output.vertices);
+  return map_points(blaze_from_joints_, blaze_from_vertices_, output);
 }
 
 }  // namespace atu::body
