@@ -23,8 +23,8 @@ torch::Tensor golden_input(const std::vector<int>& shape) {
 // way they are used because float32 cannot meet that for them (atu's own float32 and
 // float64 runs of the same graph differ by up to 1.8e-4 there): the pose flag, a
 // probability, to 1e-6 absolute; the segmentation logits (sums of order 1e3 whose float32
-// error moves logits near 0 by ~0.005) after their sigmoid to 2e-3 absolute, and the
-// logits to 1e-3 relative. Every number is printed.
+// error moves logits near 0 by ~0.005) after their sigmoid to 2e-3 absolute of the float64
+// run (3e-3 of the golden), and the logits to 1e-3 relative. Every number is printed.
 void expect_parity(const std::string& model_file, const std::string& golden_file) {
   const fs::path model_path = models_dir() / model_file;
   const fs::path golden_path = testing::shared_data_dir() / "blazepose-golden" / golden_file;
@@ -55,9 +55,14 @@ void expect_parity(const std::string& model_file, const std::string& golden_file
     } else if (landmark_model && name == "Identity_2") {
       const double probability = (torch::sigmoid(got) - torch::sigmoid(expected)).abs().max().item<double>();
       const double own = (torch::sigmoid(got) - torch::sigmoid(precise)).abs().max().item<double>();
-      std::printf("%s segmentation probability: max abs difference %.2e to golden, %.2e to float64\n", model_file.c_str(),
-                  probability, own);
-      EXPECT_LT(probability, 2e-3) << model_file;
+      const double golden_own = (torch::sigmoid(expected) - torch::sigmoid(precise)).abs().max().item<double>();
+      std::printf("%s segmentation probability: max abs difference %.2e to golden, %.2e to float64 (golden to float64 %.2e)\n",
+                  model_file.c_str(), probability, own, golden_own);
+      // Both are float32 and round those sums differently, by the thread count too (the lite
+      // model on one thread: 2.15e-3 to golden, 1.04e-3 to float64, the golden 1.68e-3 from it);
+      // ours is held to the exact result, the golden within both roundings.
+      EXPECT_LT(own, 2e-3) << model_file;
+      EXPECT_LT(probability, 3e-3) << model_file;
       EXPECT_LT(versus_golden, 1e-3) << model_file;
     } else {
       EXPECT_LT(versus_golden, 1e-4) << model_file << " " << name;
