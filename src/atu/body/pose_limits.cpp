@@ -76,16 +76,31 @@ torch::Tensor joint_limit_loss(const PoseLimits& limits, const torch::Tensor& po
   return torch::relu(angle - limits.max_angle.to(pose.options()).unsqueeze(0)).pow(2).sum(1);
 }
 
+torch::Tensor twist_about_spine(const torch::Tensor& pelvis, const torch::Tensor& left_hip, const torch::Tensor& right_hip,
+                                const torch::Tensor& neck, const torch::Tensor& left_shoulder,
+                                const torch::Tensor& right_shoulder) {
+  const torch::Tensor spine = torch::nn::functional::normalize(
+      neck - pelvis, torch::nn::functional::NormalizeFuncOptions().dim(1).eps(1e-9));
+  const auto across_spine = [&](const torch::Tensor& v) { return v - (v * spine).sum(1, true) * spine; };
+  const torch::Tensor hips = across_spine(left_hip - right_hip);
+  const torch::Tensor shoulders = across_spine(left_shoulder - right_shoulder);
+  return torch::atan2((spine * torch::cross(hips, shoulders, 1)).sum(1), (hips * shoulders).sum(1));
+}
+
 torch::Tensor torso_twist(const torch::Tensor& smpl_joints) {
   const auto [kSmplPelvis, kSmplLeftHip, kSmplRightHip, kSmplNeck, kSmplLeftShoulder, kSmplRightShoulder] =
       kTorsoTwistSmplJoints;
   const auto joint = [&](int k) { return smpl_joints.select(1, k); };  // (B,3)
-  const torch::Tensor spine = torch::nn::functional::normalize(
-      joint(kSmplNeck) - joint(kSmplPelvis), torch::nn::functional::NormalizeFuncOptions().dim(1).eps(1e-9));
-  const auto across_spine = [&](const torch::Tensor& v) { return v - (v * spine).sum(1, true) * spine; };
-  const torch::Tensor hips = across_spine(joint(kSmplLeftHip) - joint(kSmplRightHip));
-  const torch::Tensor shoulders = across_spine(joint(kSmplLeftShoulder) - joint(kSmplRightShoulder));
-  return torch::atan2((spine * torch::cross(hips, shoulders, 1)).sum(1), (hips * shoulders).sum(1));
+  return twist_about_spine(joint(kSmplPelvis), joint(kSmplLeftHip), joint(kSmplRightHip), joint(kSmplNeck),
+                           joint(kSmplLeftShoulder), joint(kSmplRightShoulder));
+}
+
+torch::Tensor blazepose_torso_twist(const torch::Tensor& points) {
+  constexpr int64_t kLeftShoulder = 11, kRightShoulder = 12, kLeftHip = 23, kRightHip = 24;  // BlazePose order
+  const auto point = [&](int64_t k) { return points.select(1, k); };  // (B,3)
+  return twist_about_spine(0.5 * (point(kLeftHip) + point(kRightHip)), point(kLeftHip), point(kRightHip),
+                           0.5 * (point(kLeftShoulder) + point(kRightShoulder)), point(kLeftShoulder),
+                           point(kRightShoulder));
 }
 
 torch::Tensor torso_twist_loss(const torch::Tensor& smpl_joints, double max_twist_rad) {

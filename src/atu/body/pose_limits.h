@@ -44,6 +44,17 @@ torch::Tensor torso_twist(const torch::Tensor& smpl_joints);
 // The SMPL joints torso_twist reads, in this order: pelvis, left and right hip, neck, left and
 // right shoulder (for checking that a model defines them).
 inline constexpr std::array<int, 6> kTorsoTwistSmplJoints = {0, 1, 2, 12, 16, 17};
+// The same angle on BlazePose's 33 points (B,33,3), in any frame: the spine from the hips'
+// midpoint to the shoulders' midpoint, the hip line from point 24 to 23, the shoulder line
+// from 12 to 11. Within a few degrees of torso_twist on a body's own BlazePose points (the
+// joints sit inside the body, the landmarks on it), so a body is compared with BlazePose's 3D
+// landmarks on these.
+torch::Tensor blazepose_torso_twist(const torch::Tensor& points);
+// The twist (B) from the hip line to the shoulder line about the spine (pelvis -> neck), each
+// argument (B,3); torso_twist and blazepose_torso_twist differ only in the points they pass.
+torch::Tensor twist_about_spine(const torch::Tensor& pelvis, const torch::Tensor& left_hip, const torch::Tensor& right_hip,
+                                const torch::Tensor& neck, const torch::Tensor& left_shoulder,
+                                const torch::Tensor& right_shoulder);
 // max(0, |twist| - max_twist_rad)^2: (B). Differentiable.
 torch::Tensor torso_twist_loss(const torch::Tensor& smpl_joints, double max_twist_rad);
 

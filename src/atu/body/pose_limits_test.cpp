@@ -71,5 +71,21 @@ TEST(PoseLimits, TorsoTwistAddsUpOverTheSpineAndIgnoresTheBodysFrame) {
   EXPECT_GT(back.grad()[0][spine3][1].item<float>() * back[0][spine3][1].item<float>(), 0.0f);  // descent reduces |twist|
 }
 
+TEST(PoseLimits, BlazePoseTwistFollowsTheJointsTwist) {
+  const BodyModelData data = default_body();
+  const BodyModel model(data);
+  const torch::Tensor betas = model.zero_betas(1);
+  for (float turn : {0.0f, 0.4f, -0.8f}) {
+    torch::Tensor pose = model.zero_pose(1);
+    for (int smpl : {3, 6, 9}) pose[0][model_joint_of_smpl(data, smpl)][1] = turn / 3;
+    const BodyOutput out = model.forward(betas, pose);
+    const float joints_twist = torso_twist(model.smpl_joints(out)).item<float>();
+    const float landmarks_twist = blazepose_torso_twist(model.blazepose_landmarks(out)).item<float>();
+    EXPECT_NEAR(joints_twist, turn, 0.06f);
+    // The landmarks lie on the skin, the joints inside: a few degrees apart at most.
+    EXPECT_NEAR(landmarks_twist, joints_twist, 5.0f * M_PI / 180.0f) << "turn " << turn;
+  }
+}
+
 }  // namespace
 }  // namespace atu::body

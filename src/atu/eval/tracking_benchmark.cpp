@@ -112,7 +112,12 @@ fit::TrackerOptions method_options(const std::string& method, const fit::Tracker
   } else if (method == "no_pose_prior") {
     o.pose_weight = 0;
   } else if (method == "no_world") {
-    o.world_weight = 0;  // without the 3D-landmark term
+    o.world_weight = 0;  // without the 3D landmarks: neither their points nor their angles
+    o.world_twist_weight = 0;
+    o.world_heading_weight = 0;
+  } else if (method == "no_world_angles") {
+    o.world_twist_weight = 0;  // the 3D landmarks' points only
+    o.world_heading_weight = 0;
   } else if (method == "no_shading") {
     o.shading_weight = 0;
   } else if (method == "no_filter") {
@@ -123,7 +128,7 @@ fit::TrackerOptions method_options(const std::string& method, const fit::Tracker
     o.warmup_epochs = 0;  // the full fit from the registration
   } else {
     fail(ErrorCode::kBadValue, kStage, "", "unknown method '{}' (atu, per_frame, per_frame_smoothed, no_temporal, "
-         "no_acceleration, no_bending, no_pose_prior, no_world, no_shading, no_filter, no_twist, no_warmup, opt_parameters)", method);
+         "no_acceleration, no_bending, no_pose_prior, no_world, no_world_angles, no_shading, no_filter, no_twist, no_warmup, opt_parameters)", method);
   }
   return o;
 }

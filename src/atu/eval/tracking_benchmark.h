@@ -7,7 +7,8 @@
 // terms on per-frame parameters, no temporal term), "per_frame_smoothed" (its output joints
 // and vertices through a Gaussian filter, sigma 2 frames), and the ablations
 // "no_temporal" (neither temporal term), "no_acceleration", "no_bending", "no_pose_prior",
-// "no_shading", "no_world" (without the 3D-landmark term), "no_filter" (without the output
+// "no_shading", "no_world" (without the 3D landmarks: their points and their angles),
+// "no_world_angles" (without the torso-angle terms on them), "no_filter" (without the output
 // smoothing), "no_twist" (without the torso-twist limit), "no_warmup" (without the landmark
 // warm-up), "opt_parameters" (per-frame
 // parameters with the temporal terms and the filter).

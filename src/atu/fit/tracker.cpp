@@ -1,6 +1,7 @@
 #include "atu/fit/tracker.h"
 
 #include <algorithm>
+#include <initializer_list>
 #include <cmath>
 #include <random>
 
@@ -12,6 +13,7 @@
 #include "atu/fit/temporal_filter.h"
 #include "atu/fit/tracking_losses.h"
 #include "atu/fit/world_landmark_targets.h"
+#include "atu/fit/world_twist_targets.h"
 #include "atu/render/project.h"
 #include "atu/render/shade.h"
 
@@ -21,8 +23,8 @@ namespace {
 constexpr const char* kStage = "tracking";
 const char* const kTerms[] = {"joints",     "silhouette", "features", "temporal", "bending",
                               "pose_prior", "arap",       "offsets",  "limits",   "world", "shading",
-                              "acceleration"};
-constexpr int kTermCount = 12;
+                              "acceleration", "world_twist", "world_heading"};
+constexpr int kTermCount = 14;
 constexpr int64_t kLeftHip = 23, kRightHip = 24;  // BlazePose indices
 // Mean landmark movement from frame 0 (body heights) at which frame 0's 3D-landmark correction
 // has fallen to 1/e: against each landmark's own movement at 0.1 (the previous rule) it took the
@@ -32,6 +34,10 @@ constexpr double kPoseHoldBodyHeights = 0.05;
 // The torso twist the twist term allows, degrees: the benchmark's truth reaches 53 (the boxer's
 // punches, with the shoulder girdle's own turn in it); a spine's own axial rotation is less.
 constexpr double kMaxTorsoTwistDeg = 60;
+// Geman-McClure scale of the torso-angle terms beyond their zone, degrees: squared, they
+// turned MakeHuman's walk round 150 degrees early where BlazePose swaps its left and right for
+// ten frames before the turn (0.0703 -> 0.0870 m MPJPE on the whole clip; README, Tracking).
+constexpr double kWorldAngleSigmaDeg = 30;
 
 torch::Tensor faces_of(const MatX3i& f) {
   return torch::from_blob(const_cast<int*>(f.data()), {f.rows(), 3}, torch::kInt32).to(torch::kInt64);
@@ -220,6 +226,20 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
                    targets.scale, targets.frame0_difference);
     }
   }
+  // Torso angles of the 3D landmarks (fit/world_twist_targets.h).
+  WorldAngleTargets observed_twist, observed_heading;
+  const auto valid = [&](std::initializer_list<int64_t> points) {
+    return std::all_of(points.begin(), points.end(), [&](int64_t k) { return landmark_valid[0][k].item<float>() > 0; });
+  };
+  if (obs.world_landmarks.defined()) {
+    const torch::Tensor seen = obs.landmarks.select(2, 2) * landmark_valid;
+    if (o.world_twist_weight > 0 && valid({11, 12, 23, 24})) {
+      observed_twist = make_world_twist_targets(obs.world_landmarks, seen, o.world_angle_window);
+    }
+    if (o.world_heading_weight > 0 && valid({23, 24})) {
+      observed_heading = make_world_hip_heading_targets(obs.world_landmarks, seen, o.world_angle_window);
+    }
+  }
 
   // Resume.
   int start = 0;
@@ -319,6 +339,19 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
       terms[9] = o.world_weight * geman_mcclure_centred_3d(torch::matmul(lm, cam_rotation.t()), observed_world.index_select(0, frames),
                                                            world_confidence.index_select(0, frames), kLeftHip, kRightHip,
                                                            o.world_sigma, o.world_dead_zone);
+    }
+    const double angle_zone = o.world_angle_zone_deg * M_PI / 180.0, angle_sigma = kWorldAngleSigmaDeg * M_PI / 180.0;
+    if (observed_twist.angle.defined()) {
+      ScopedTimer timer(result.timings, "term world twist");
+      terms[12] = o.world_twist_weight * angle_beyond_zone(body::blazepose_torso_twist(lm), observed_twist.angle.index_select(0, frames),
+                                                           observed_twist.confidence.index_select(0, frames), angle_zone, angle_sigma);
+    }
+    if (observed_heading.angle.defined()) {
+      ScopedTimer timer(result.timings, "term world heading");
+      terms[13] = o.world_heading_weight * angle_beyond_zone(hip_heading(torch::matmul(lm, cam_rotation.t())),
+                                                             observed_heading.angle.index_select(0, frames),
+                                                             observed_heading.confidence.index_select(0, frames), angle_zone,
+                                                             angle_sigma);
     }
     // The shading term's raster also gives the silhouette term's hard mask.
     const bool shading = !warming_up && o.shading_weight > 0 && obs.intensity.defined();

@@ -95,8 +95,21 @@ struct TrackerOptions {
   // benchmark's frames) then no longer drags the legs back, while forks far off are still
   // pulled; on the development set MPJPE 0.0625 -> 0.0586 m, on the whole benchmark 0.0663 ->
   // 0.0652 m, five sequences better and the jump 10 mm worse (its BlazePose legs are nearly
-  // unbiased, so the zone drops real information there; README, Tracking).
+  // unbiased, so the zone drops real information there; README, Tracking). Half the zone,
+  // 0.015, took the whole jump to 0.0588 m but the boxing from 0.0533 to 0.0619 m.
   double world_dead_zone = 0.03;
+  // Two torso angles against the 3D landmarks' (fit/world_twist_targets.h; not in the paper):
+  // the twist (hip line against shoulder line, body::blazepose_torso_twist) and the hip line's
+  // heading about the camera's vertical, each a median over world_angle_window frames, pulled
+  // on by (difference - world_angle_zone_deg)^2 beyond that zone. The 3D term cannot turn the
+  // pelvis: its hips lie within the dead zone of the hip-centred targets' origin. On the
+  // development set (the excess squared, before its Geman-McClure) the two took MPJPE from
+  // 0.0564 to 0.0557 m, PA-MPJPE 0.0462 -> 0.0431, PVE 0.0559 -> 0.0530 (the 2-s jump 0.0550 ->
+  // 0.0472 m, the boxing 0.0465 -> 0.0530); the twist alone 0.0566 m (README, Tracking).
+  double world_twist_weight = 1.0;
+  double world_heading_weight = 1.0;
+  double world_angle_zone_deg = 8.0;
+  int world_angle_window = 9;
   double silhouette_weight = 1.0;
   // The frames' shading against the mesh's in the conditioning look (fit/shading_term.h);
   // on by default: without it the development set's walk has MPJPE 0.080 m instead of

@@ -117,6 +117,8 @@ TrackerOptions quick_options() {
   o.converge_window = 0;
   o.log_every = 10;
   o.world_weight = 0.0;  // each test turns on the terms it is about (the 3D landmarks: their own test)
+  o.world_twist_weight = 0.0;
+  o.world_heading_weight = 0.0;
   o.output_smoothing_s = 0.0;  // and the output filter
   o.warmup_epochs = 0.0;       // and the landmark warm-up
   return o;
@@ -156,6 +158,18 @@ TEST(Tracker, MetricLandmarksResolveDepthThatTwoDimensionsLeaveOpen) {
   EXPECT_GT(metric.log.back().terms[9].second, 0.0);
   EXPECT_EQ(metric.log.back().terms[9].first, "world");
   EXPECT_TRUE(metric.timings.entries().count("term world"));
+  // With the torso's angles from the same landmarks (their pull: world_twist_targets_test and
+  // tracking_losses_test): logged and timed, and no worse here, where the torso does not turn.
+  o.world_twist_weight = o.world_heading_weight = 1.0;
+  const TrackingResult angles = track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, s->obs, nullptr, o);
+  const double with_angles = mpjpe(angles.body_joints, s->gt_joints);
+  std::printf("MPJPE (normalised units): with the torso's twist and hip heading too %.4f\n", with_angles);
+  EXPECT_LT(with_angles, 0.8 * without);
+  EXPECT_EQ(angles.log.back().terms[12].first, "world_twist");
+  EXPECT_EQ(angles.log.back().terms[13].first, "world_heading");
+  EXPECT_TRUE(angles.timings.entries().count("term world twist"));
+  EXPECT_TRUE(angles.timings.entries().count("term world heading"));
+  EXPECT_TRUE(torch::isfinite(angles.mesh_vertices).all().item<bool>());
   // Refused when they do not fit the landmarks.
   TrackingObservations bad = s->obs;
   bad.world_landmarks = s->obs.world_landmarks.clone();

@@ -30,6 +30,18 @@ torch::Tensor geman_mcclure_centred_3d(const torch::Tensor& model, const torch::
   return (rho * confidence).sum() / total;
 }
 
+torch::Tensor angle_beyond_zone(const torch::Tensor& angle, const torch::Tensor& target, const torch::Tensor& confidence,
+                                double zone, double sigma) {
+  const torch::Tensor d = angle - target.to(angle.scalar_type());
+  const torch::Tensor wrapped = torch::atan2(torch::sin(d), torch::cos(d));
+  torch::Tensor excess = (wrapped.abs() - zone).clamp_min(0).pow(2);
+  if (sigma > 0) excess = excess / (excess + sigma * sigma);
+  const torch::Tensor c = confidence.to(angle.scalar_type());
+  const torch::Tensor total = c.sum();
+  if (total.item<double>() <= 0) return (angle * 0).sum();
+  return (excess * c).sum() / total;
+}
+
 torch::Tensor silhouette_bce(const torch::Tensor& alpha, const torch::Tensor& target) {
   const torch::Tensor a = alpha.clamp(1e-4, 1 - 1e-4);
   return -(target * a.log() + (1 - target) * (1 - a).log()).mean();

@@ -26,6 +26,16 @@ torch::Tensor geman_mcclure_centred_3d(const torch::Tensor& model, const torch::
                                        const torch::Tensor& confidence, int64_t left_hip, int64_t right_hip, double sigma,
                                        double dead_zone = 0);
 
+// Angle term beyond a zone: of e = max(0, |wrap(angle - target)| - zone) per frame, e^2, or
+// with sigma > 0 the Geman-McClure e^2 / (e^2 + sigma^2), weighted by confidence and averaged
+// over the confident frames; wrap takes the difference into (-pi, pi]. angle (B) radians
+// (differentiable), target (B), confidence (B); zone, sigma radians. Zero when nothing is
+// observed. The tracker's torso-angle terms on BlazePose's 3D landmarks: with sigma 30 degrees
+// a target turned by half a revolution (BlazePose's left and right swapped for some frames)
+// pulls about 300 times less than e^2 would, one 30 degrees off as hard.
+torch::Tensor angle_beyond_zone(const torch::Tensor& angle, const torch::Tensor& target, const torch::Tensor& confidence,
+                                double zone, double sigma = 0);
+
 // Mean binary cross-entropy between a soft silhouette alpha (B,H,W) and a target mask in
 // [0,1] (B,H,W) (eq. silhouette), with alpha clamped away from 0 and 1.
 torch::Tensor silhouette_bce(const torch::Tensor& alpha, const torch::Tensor& target);

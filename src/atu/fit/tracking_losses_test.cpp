@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <functional>
 
 #include "atu/body/rotation.h"
@@ -83,6 +84,34 @@ TEST(TrackingLosses, CentredGemanMcClureDeadZoneIgnoresNearPointsAndShiftsFarOne
   const torch::Tensor p = (observed + torch::randn({2, 6, 3}, torch::kFloat64) * 0.1).requires_grad_(true);
   expect_gradient_matches_finite_differences(
       [&](const torch::Tensor& x) { return geman_mcclure_centred_3d(x, observed, c, 0, 1, 0.05, 0.03); }, p);
+}
+
+TEST(TrackingLosses, AngleBeyondZoneWrapsAndHasFiniteDifferenceGradients) {
+  const torch::Tensor target = torch::tensor({0.0, 3.0, -0.5}, torch::kFloat64);
+  const torch::Tensor one = torch::tensor({1.0, 0.0, 0.0}, torch::kFloat64);
+  // Within the zone nothing; 0.5 rad off with a zone of 0.2: 0.3^2.
+  EXPECT_EQ(angle_beyond_zone(torch::tensor({0.1, 0.0, 0.0}, torch::kFloat64), target, one, 0.2).item<double>(), 0.0);
+  EXPECT_NEAR(angle_beyond_zone(torch::tensor({-0.5, 0.0, 0.0}, torch::kFloat64), target, one, 0.2).item<double>(), 0.09, 1e-12);
+  // 3.0 against -3.0 is 0.283 rad apart across pi, not 6.
+  const torch::Tensor second = torch::tensor({0.0, 1.0, 0.0}, torch::kFloat64);
+  EXPECT_NEAR(angle_beyond_zone(torch::tensor({0.0, -3.0, 0.0}, torch::kFloat64), target, second, 0.2).item<double>(),
+              std::pow(2 * M_PI - 6.0 - 0.2, 2.0), 1e-12);
+  EXPECT_EQ(angle_beyond_zone(torch::tensor({2.0, 2.0, 2.0}, torch::kFloat64), target, torch::zeros({3}, torch::kFloat64), 0.2)
+                .item<double>(), 0.0);
+  const torch::Tensor a = torch::tensor({0.7, -2.5, 0.4}, torch::kFloat64).requires_grad_(true);
+  const torch::Tensor c = torch::tensor({0.5, 1.0, 0.8}, torch::kFloat64);
+  expect_gradient_matches_finite_differences([&](const torch::Tensor& x) { return angle_beyond_zone(x, target, c, 0.1); }, a);
+  // Geman-McClure: 0.5 rad past the zone at sigma 0.5 gives 1/2; half a revolution off pulls far
+  // less than a quarter of one.
+  EXPECT_NEAR(angle_beyond_zone(torch::tensor({0.7, 0.0, 0.0}, torch::kFloat64), target, one, 0.2, 0.5).item<double>(), 0.5, 1e-12);
+  const auto pull = [&](double off) {
+    const torch::Tensor x = torch::tensor({off, 0.0, 0.0}, torch::kFloat64).requires_grad_(true);
+    angle_beyond_zone(x, target, one, 0.14, 0.52).backward();
+    return std::abs(x.grad()[0].item<double>());
+  };
+  EXPECT_LT(pull(3.0), 0.05 * pull(0.6));
+  const torch::Tensor b = a.detach().clone().requires_grad_(true);  // a holds the first check's gradient
+  expect_gradient_matches_finite_differences([&](const torch::Tensor& x) { return angle_beyond_zone(x, target, c, 0.1, 0.5); }, b);
 }
 
 TEST(TrackingLosses, SilhouetteBceAndTemporal) {
