@@ -13,7 +13,7 @@
 #include "atu/fit/temporal_filter.h"
 #include "atu/fit/tracking_losses.h"
 #include "atu/fit/world_landmark_targets.h"
-#include "atu/fit/world_twist_targets.h"
+#include "atu/fit/world_angle_targets.h"
 #include "atu/render/project.h"
 #include "atu/render/shade.h"
 
@@ -226,7 +226,7 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
                    targets.scale, targets.frame0_difference);
     }
   }
-  // Torso angles of the 3D landmarks (fit/world_twist_targets.h).
+  // Torso angles of the 3D landmarks (fit/world_angle_targets.h).
   WorldAngleTargets observed_twist, observed_heading;
   const auto valid = [&](std::initializer_list<int64_t> points) {
     return std::all_of(points.begin(), points.end(), [&](int64_t k) { return landmark_valid[0][k].item<float>() > 0; });

@@ -98,7 +98,7 @@ struct TrackerOptions {
   // unbiased, so the zone drops real information there; README, Tracking). Half the zone,
   // 0.015, took the whole jump to 0.0588 m but the boxing from 0.0533 to 0.0619 m.
   double world_dead_zone = 0.03;
-  // Two torso angles against the 3D landmarks' (fit/world_twist_targets.h; not in the paper):
+  // Two torso angles against the 3D landmarks' (fit/world_angle_targets.h; not in the paper):
   // the twist (hip line against shoulder line, body::blazepose_torso_twist) and the hip line's
   // heading about the camera's vertical, each a median over world_angle_window frames, pulled
   // on by (difference - world_angle_zone_deg)^2 beyond that zone. The 3D term cannot turn the

@@ -158,7 +158,7 @@ TEST(Tracker, MetricLandmarksResolveDepthThatTwoDimensionsLeaveOpen) {
   EXPECT_GT(metric.log.back().terms[9].second, 0.0);
   EXPECT_EQ(metric.log.back().terms[9].first, "world");
   EXPECT_TRUE(metric.timings.entries().count("term world"));
-  // With the torso's angles from the same landmarks (their pull: world_twist_targets_test and
+  // With the torso's angles from the same landmarks (their pull: world_angle_targets_test and
   // tracking_losses_test): logged and timed, and no worse here, where the torso does not turn.
   o.world_twist_weight = o.world_heading_weight = 1.0;
   const TrackingResult angles = track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, s->obs, nullptr, o);

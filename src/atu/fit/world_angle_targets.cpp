@@ -1,4 +1,4 @@
-#include "atu/fit/world_twist_targets.h"
+#include "atu/fit/world_angle_targets.h"
 
 #include <algorithm>
 #include <cmath>
