@@ -334,9 +334,12 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
       terms[0] = o.joint_weight * geman_mcclure_landmarks(px, observed.slice(2, 0, 2), observed.select(2, 2) * landmark_valid,
                                                           obs.camera.height, o.gm_sigma);
     }
+    // The body's BlazePose points in camera axes, for the 3D term and the hip heading.
+    const torch::Tensor lm_camera =
+        observed_world.defined() || observed_heading.angle.defined() ? torch::matmul(lm, cam_rotation.t()) : torch::Tensor();
     if (observed_world.defined()) {
       ScopedTimer timer(result.timings, "term world");
-      terms[9] = o.world_weight * geman_mcclure_centred_3d(torch::matmul(lm, cam_rotation.t()), observed_world.index_select(0, frames),
+      terms[9] = o.world_weight * geman_mcclure_centred_3d(lm_camera, observed_world.index_select(0, frames),
                                                            world_confidence.index_select(0, frames), kLeftHip, kRightHip,
                                                            o.world_sigma, o.world_dead_zone);
     }
@@ -348,7 +351,7 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
     }
     if (observed_heading.angle.defined()) {
       ScopedTimer timer(result.timings, "term world heading");
-      terms[13] = o.world_heading_weight * angle_beyond_zone(hip_heading(torch::matmul(lm, cam_rotation.t())),
+      terms[13] = o.world_heading_weight * angle_beyond_zone(hip_heading(lm_camera),
                                                              observed_heading.angle.index_select(0, frames),
                                                              observed_heading.confidence.index_select(0, frames), angle_zone,
                                                              angle_sigma);

@@ -101,7 +101,8 @@ struct TrackerOptions {
   // Two torso angles against the 3D landmarks' (fit/world_angle_targets.h; not in the paper):
   // the twist (hip line against shoulder line, body::blazepose_torso_twist) and the hip line's
   // heading about the camera's vertical, each a median over world_angle_window frames, pulled
-  // on by (difference - world_angle_zone_deg)^2 beyond that zone. The 3D term cannot turn the
+  // on beyond world_angle_zone_deg by Geman-McClure of the excess (fit::angle_beyond_zone, sigma
+  // kWorldAngleSigmaDeg in tracker.cpp). The 3D term cannot turn the
   // pelvis: its hips lie within the dead zone of the hip-centred targets' origin. On the
   // development set (the excess squared, before its Geman-McClure) the two took MPJPE from
   // 0.0564 to 0.0557 m, PA-MPJPE 0.0462 -> 0.0431, PVE 0.0559 -> 0.0530 (the 2-s jump 0.0550 ->

@@ -32,7 +32,7 @@ torch::Tensor geman_mcclure_centred_3d(const torch::Tensor& model, const torch::
 // (differentiable), target (B), confidence (B); zone, sigma radians. Zero when nothing is
 // observed. The tracker's torso-angle terms on BlazePose's 3D landmarks: with sigma 30 degrees
 // a target turned by half a revolution (BlazePose's left and right swapped for some frames)
-// pulls about 300 times less than e^2 would, one 30 degrees off as hard.
+// pulls about 300 times less than e^2 would and 60 times less than a target 30 degrees off.
 torch::Tensor angle_beyond_zone(const torch::Tensor& angle, const torch::Tensor& target, const torch::Tensor& confidence,
                                 double zone, double sigma = 0);
 
