@@ -40,6 +40,7 @@ void add_pipeline_options(CLI::App* sub, pipeline::AnimateOptions& o, std::strin
   sub->add_option("--checkpoint-every", o.tracking.tracker.checkpoint_every, "Tracking iterations between checkpoints")
       ->capture_default_str();
   add_tracker_options(sub, o.tracking.tracker);
+  add_observation_options(sub, o.tracking.observations);
 }
 
 void print_summary(const pipeline::AnimateResult& r, const fs::path& dir) {

@@ -10,6 +10,7 @@
 
 namespace atu::fit {
 struct TrackerOptions;
+struct ObservationOptions;
 }
 
 namespace atu::cli {
@@ -35,8 +36,10 @@ void add_register_command(CLI::App& app, Commands& commands);
 void add_track_commands(CLI::App& app, Commands& commands);  // after add_bench_commands
 void add_animate_command(CLI::App& app, Commands& commands);
 
-// The tracker's options every command that tracks exposes (track_command.cpp).
+// The tracker's and the video observations' options every command that tracks exposes
+// (track_command.cpp).
 void add_tracker_options(CLI::App* sub, fit::TrackerOptions& options);
+void add_observation_options(CLI::App* sub, fit::ObservationOptions& options);
 
 // The --prior of a command that fits a body: "none" -> "" (no prior); "" -> the prior
 // setup.sh installed for the model (body::installed_pose_prior), logged, else ""; a path

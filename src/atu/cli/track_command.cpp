@@ -53,6 +53,12 @@ void add_tracker_options(CLI::App* sub, fit::TrackerOptions& t) {
   sub->add_option("--seed", t.seed, "Random seed")->capture_default_str();
 }
 
+void add_observation_options(CLI::App* sub, fit::ObservationOptions& o) {
+  sub->add_flag("--mirror-repair,!--no-mirror-repair", o.repair_mirrored,
+                "Relabel the frames (or body halves) BlazePose reads mirrored, left for right, where its torso's heading "
+                "jumps by ~160 degrees and back (on unless --no-mirror-repair)");
+}
+
 void add_track_commands(CLI::App& app, Commands& commands) {
   struct Options {
     std::string mesh, video, registration, output, model = "default", prior, up = "auto", camera;
@@ -79,6 +85,7 @@ void add_track_commands(CLI::App& app, Commands& commands) {
   sub->add_flag("--resume", o->stage.tracker.resume, "Continue from <output>/checkpoint.pt when it exists");
   sub->add_option("--checkpoint-every", o->stage.tracker.checkpoint_every, "Iterations between checkpoints")->capture_default_str();
   add_tracker_options(sub, o->stage.tracker);
+  add_observation_options(sub, o->stage.observations);
   sub->add_option("-o,--output", o->output, "Output folder")->required();
   commands.push_back({sub, [o] {
     if (fs::exists(o->output) && !fs::is_directory(o->output)) {
@@ -133,6 +140,7 @@ void add_track_commands(CLI::App& app, Commands& commands) {
   tr->add_option("--landmark-model", b->bench.landmark_model, "BlazePose lite, full or heavy on the videos (registration: full)")
       ->capture_default_str();
   add_tracker_options(tr, b->bench.tracker);
+  add_observation_options(tr, b->bench.observations);
   commands.push_back({tr, [b] {
     if (b->print_sequences) {
       std::printf("%s\n", eval::default_tracking_sequences_json().c_str());

@@ -204,7 +204,8 @@ nlohmann::json TrackingBenchmarkResult::to_json() const {
                    {"fps", t.fps}, {"shape_seed", t.shape_seed},
                    {"registration_seconds", s < registration_seconds.size() ? registration_seconds[s] : 0.0},
                    {"observation_seconds", s < observation_seconds.size() ? observation_seconds[s] : 0.0},
-                   {"frames_without_person", s < frames_without_person.size() ? frames_without_person[s] : 0}});
+                   {"frames_without_person", s < frames_without_person.size() ? frames_without_person[s] : 0},
+                   {"frames_mirrored", s < frames_mirrored.size() ? frames_mirrored[s] : 0}});
   }
   return {{"methods", methods_json},
           {"units", {{"mpjpe", "m, pelvis aligned, no Procrustes"},
@@ -223,6 +224,40 @@ const body::PosePrior* TrackingBenchmarkOptions::prior_for(const std::string& mo
   auto it = priors.find(model);
   if (it == priors.end()) it = priors.find("");
   return it == priors.end() ? nullptr : it->second;
+}
+
+TrackingVideo make_tracking_video(const body::BodyModel& model, const TrackingSequence& seq, const TrackingBenchmarkOptions& options) {
+  TrackingVideo video;
+  const std::filesystem::path clip = clip_path(seq.clip, options.debian_models_dir, options.shared_dir);
+  body::RetargetOptions retarget;
+  retarget.fps = seq.fps;
+  retarget.start_s = seq.start_s;
+  retarget.duration_s = seq.duration_s;
+  body::BodyMotion motion = body::retarget_bvh(io::read_bvh(clip), model.data(), retarget);
+  if (options.max_frames > 0 && motion.num_frames() > options.max_frames) motion = motion.slice(0, options.max_frames);
+  torch::Tensor betas = torch::zeros({model.num_shapes()});
+  if (seq.shape_seed != 0) {
+    std::mt19937 rng(static_cast<uint32_t>(seq.shape_seed));
+    std::normal_distribution<float> normal(0.0f, 1.0f);
+    for (int s = 0; s < model.num_shapes(); ++s) betas[s] = std::clamp(normal(rng), -2.0f, 2.0f);
+  }
+  motion.betas = betas;
+  generate::MocapReferenceOptions ref_options;
+  ref_options.camera.width = options.width;
+  ref_options.camera.height = options.height;
+  video.reference = generate::plan_mocap_reference(model, motion, ref_options);
+  const generate::MocapReference& ref = video.reference;
+  const int T = ref.motion.num_frames();
+  spdlog::info("bench tracking: {} ({}, {}, {} frames)", seq.name, model.data().name, clip.filename().string(), T);
+  for (int k = 0; k < T; ++k) video.frames.push_back(generate::render_reference_frame(model, ref, k));
+  {
+    torch::NoGradGuard no_grad;
+    const body::BodyOutput gt = body::pose_motion(model, ref.motion);
+    video.gt_vertices = normalise(gt.vertices, ref.normalization);
+    video.gt_joints = normalise(model.smpl_joints(gt), ref.normalization);
+    video.gt_landmarks = normalise(model.blazepose_landmarks(gt), ref.normalization);
+  }
+  return video;
 }
 
 TrackingBenchmarkResult run_tracking_benchmark(const std::vector<TrackingSequence>& sequences, vision::BlazePose& pose,
@@ -261,36 +296,11 @@ TrackingBenchmarkResult run_tracking_benchmark(const std::vector<TrackingSequenc
   for (const TrackingSequence& seq : sequences) {
     const body::BodyModel& model = *models[spec_of(seq)];
     const body::PosePrior* prior = options.prior_for(seq.model);
-    const std::filesystem::path clip = clip_path(seq.clip, options.debian_models_dir, options.shared_dir);
-    body::RetargetOptions retarget;
-    retarget.fps = seq.fps;
-    retarget.start_s = seq.start_s;
-    retarget.duration_s = seq.duration_s;
-    body::BodyMotion motion = body::retarget_bvh(io::read_bvh(clip), model.data(), retarget);
-    if (options.max_frames > 0 && motion.num_frames() > options.max_frames) motion = motion.slice(0, options.max_frames);
-    torch::Tensor betas = torch::zeros({model.num_shapes()});
-    if (seq.shape_seed != 0) {
-      std::mt19937 rng(static_cast<uint32_t>(seq.shape_seed));
-      std::normal_distribution<float> normal(0.0f, 1.0f);
-      for (int s = 0; s < model.num_shapes(); ++s) betas[s] = std::clamp(normal(rng), -2.0f, 2.0f);
-    }
-    motion.betas = betas;
-    generate::MocapReferenceOptions ref_options;
-    ref_options.camera.width = options.width;
-    ref_options.camera.height = options.height;
-    const generate::MocapReference ref = generate::plan_mocap_reference(model, motion, ref_options);
+    const TrackingVideo video = make_tracking_video(model, seq, options);
+    const generate::MocapReference& ref = video.reference;
+    const std::vector<Image>& frames = video.frames;
+    const torch::Tensor &gt_vertices = video.gt_vertices, &gt_joints = video.gt_joints, &gt_landmarks = video.gt_landmarks;
     const int T = ref.motion.num_frames();
-    spdlog::info("bench tracking: {} ({}, {}, {} frames)", seq.name, model.data().name, clip.filename().string(), T);
-    std::vector<Image> frames;
-    for (int k = 0; k < T; ++k) frames.push_back(generate::render_reference_frame(model, ref, k));
-    torch::Tensor gt_vertices, gt_joints, gt_landmarks;  // (T,Vb,3), (T,24,3), (T,33,3) normalised frame
-    {
-      torch::NoGradGuard no_grad;
-      const body::BodyOutput gt = body::pose_motion(model, ref.motion);
-      gt_vertices = normalise(gt.vertices, ref.normalization);
-      gt_joints = normalise(model.smpl_joints(gt), ref.normalization);
-      gt_landmarks = normalise(model.blazepose_landmarks(gt), ref.normalization);
-    }
     // The input: the rest mesh, normalised as any input is (frame 0 shows exactly it).
     const MatX3f input = matrix_of(gt_vertices[0]);
     const MatX3i& faces = model.data().faces;
@@ -301,9 +311,10 @@ TrackingBenchmarkResult run_tracking_benchmark(const std::vector<TrackingSequenc
     result.registration_seconds.push_back(watch.seconds());
     watch.reset();
     fit::ObservationReport report;
-    const fit::TrackingObservations obs = fit::make_tracking_observations(frames, seq.fps, ref.camera, video_pose, {}, &report);
+    const fit::TrackingObservations obs = fit::make_tracking_observations(frames, seq.fps, ref.camera, video_pose, options.observations, &report);
     result.observation_seconds.push_back(watch.seconds());
     result.frames_without_person.push_back(report.frames_without_person);
+    result.frames_mirrored.push_back(static_cast<int>(report.mirrored.size()));
     const double to_metres = 1.0 / ref.normalization.scale;
     const torch::Tensor cam_from_world = render::cam_from_world_rotations({ref.camera}, 1, torch::kFloat32)[0];  // (3,3)
     const auto errors = [&](const torch::Tensor& joints, const torch::Tensor& vertices) {

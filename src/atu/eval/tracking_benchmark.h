@@ -24,6 +24,8 @@
 #include "atu/body/pose_prior.h"
 #include "atu/eval/tracking_metrics.h"
 #include "atu/fit/tracker.h"
+#include "atu/fit/tracking_observations.h"
+#include "atu/generate/mocap_reference.h"
 #include "atu/vision/blazepose.h"
 
 namespace atu::eval {
@@ -47,6 +49,7 @@ struct TrackingBenchmarkOptions {
   int width = 384, height = 640;  // video and working size
   int max_frames = -1;            // testing: cut every sequence
   fit::TrackerOptions tracker;    // for "atu"; the others change it as their names say
+  fit::ObservationOptions observations;  // landmarks and silhouettes of the videos
   std::string landmark_model = "full";  // BlazePose on the videos (as atu animate); registration uses the one passed
   // Pose priors by the sequences' model name ("default", "makehuman"); the key "" serves
   // every model without a prior of its own. A prior must know its model's joints.
@@ -72,11 +75,21 @@ struct TrackingBenchmarkResult {
   std::vector<std::vector<MethodSequenceResult>> results;  // [method][sequence]
   std::vector<double> registration_seconds, observation_seconds;
   std::vector<int> frames_without_person;
+  std::vector<int> frames_mirrored;  // frames BlazePose read mirrored, relabelled
   MotionErrors mean(size_t method) const;
   double mean_seconds(size_t method) const;
   std::string table() const;      // method x MPJPE / PA-MPJPE / PVE / Accel / seconds
   nlohmann::json to_json() const;  // {"methods": {...}, "units": {...}, "sequences": [...]}
 };
+
+// A sequence's video and its truth, as the benchmark makes them.
+struct TrackingVideo {
+  generate::MocapReference reference;  // the retargeted motion, its camera and normalisation
+  std::vector<Image> frames;           // the reference renders (untextured, white background)
+  // In the normalised frame: (T,V,3), (T,24,3) SMPL joints, (T,33,3) BlazePose points, float32.
+  torch::Tensor gt_vertices, gt_joints, gt_landmarks;
+};
+TrackingVideo make_tracking_video(const body::BodyModel& model, const TrackingSequence& seq, const TrackingBenchmarkOptions& options);
 
 TrackingBenchmarkResult run_tracking_benchmark(const std::vector<TrackingSequence>& sequences, vision::BlazePose& pose,
                                                const TrackingBenchmarkOptions& options);

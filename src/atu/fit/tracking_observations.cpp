@@ -6,6 +6,7 @@
 #include "atu/core/log.h"
 #include "atu/core/progress.h"
 #include "atu/vision/landmark_smoother.h"
+#include "atu/vision/left_right_swaps.h"
 
 namespace atu::fit {
 
@@ -74,24 +75,43 @@ TrackingObservations make_tracking_observations(const std::vector<Image>& frames
   obs.intensity = torch::zeros({T, sil_h, sil_w});
   ObservationReport r;
   r.frames = T;
-  vision::LandmarkSmoother smoother;
-  // BlazePose's metric landmarks jitter in depth from frame to frame; the same One-Euro filter
-  // as the image landmarks' (those are in ROI sizes, these in metres: about one body either way).
-  std::vector<vision::OneEuroFilter> world_filters(33 * 3, vision::OneEuroFilter(vision::OneEuroParameters{}));
+  // BlazePose on every frame first: the left/right repair looks at the whole video.
+  std::vector<vision::PoseResult> poses;
+  poses.reserve(T);
   pose.reset_tracking();
   Progress progress("landmarks and silhouettes", T);
-  auto lm = obs.landmarks.accessor<float, 3>();
-  auto world = obs.world_landmarks.accessor<float, 3>();
   for (int t = 0; t < T; ++t) {
     const Image& frame = frames[t];
     if (frame.width != first.width || frame.height != first.height) {
       fail(ErrorCode::kBadValue, "tracking", "", "frame {} is {}x{}, frame 0 {}x{}", t, frame.width, frame.height,
            first.width, first.height);
     }
-    const vision::PoseResult p = pose.track(frame);
+    poses.push_back(pose.track(frame));
+    obs.silhouettes[t] = frame_silhouette(frame, sil_h, sil_w, o.background_threshold);
+    obs.intensity[t] = frame_intensity(frame, sil_h, sil_w);
+    progress.advance();
+  }
+  progress.finish();
+  if (o.repair_mirrored) {
+    const vision::LeftRightSwapReport swaps = vision::repair_left_right_swaps(poses, o.mirrored);
+    r.mirrored = swaps.mirrored;
+    if (!swaps.mirrored.empty()) {
+      spdlog::info("tracking: BlazePose read the body mirrored (left for right, back for front) in {} frames ({} runs; the "
+                   "upper half in {}, the lower in {}); relabelled",
+                   swaps.mirrored.size(), swaps.runs, swaps.upper.size(), swaps.lower.size());
+    }
+  }
+  vision::LandmarkSmoother smoother;
+  // BlazePose's metric landmarks jitter in depth from frame to frame; the same One-Euro filter
+  // as the image landmarks' (those are in ROI sizes, these in metres: about one body either way).
+  std::vector<vision::OneEuroFilter> world_filters(33 * 3, vision::OneEuroFilter(vision::OneEuroParameters{}));
+  auto lm = obs.landmarks.accessor<float, 3>();
+  auto world = obs.world_landmarks.accessor<float, 3>();
+  const double sx = static_cast<double>(camera.width) / first.width, sy = static_cast<double>(camera.height) / first.height;
+  for (int t = 0; t < T; ++t) {
+    const vision::PoseResult& p = poses[t];
     const auto smoothed = smoother.smooth(p, t / fps);
     if (p.found) {
-      const double sx = static_cast<double>(camera.width) / frame.width, sy = static_cast<double>(camera.height) / frame.height;
       for (int k = 0; k < 33; ++k) {
         lm[t][k][0] = static_cast<float>(smoothed[k].x * sx);
         lm[t][k][1] = static_cast<float>(smoothed[k].y * sy);
@@ -103,11 +123,7 @@ TrackingObservations make_tracking_observations(const std::vector<Image>& frames
       ++r.frames_without_person;
       r.missing.push_back(t);
     }
-    obs.silhouettes[t] = frame_silhouette(frame, sil_h, sil_w, o.background_threshold);
-    obs.intensity[t] = frame_intensity(frame, sil_h, sil_w);
-    progress.advance();
   }
-  progress.finish();
   if (r.frames_without_person > 0) {
     spdlog::warn("tracking: no person found in {} of {} frames; their landmark term is dropped (silhouettes still used)",
                  r.frames_without_person, T);

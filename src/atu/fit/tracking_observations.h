@@ -1,6 +1,7 @@
 // What the tracker fits to, measured on a video: BlazePose landmarks per frame (tracked,
 // One-Euro smoothed, as in the paper's preprocessing) and silhouettes by thresholding the
-// white background the conditioning frame asks the video model to keep.
+// white background the conditioning frame asks the video model to keep. Frames BlazePose
+// reads mirrored are relabelled first.
 #pragma once
 
 #include <vector>
@@ -8,6 +9,7 @@
 #include "atu/core/image.h"
 #include "atu/fit/tracker.h"
 #include "atu/vision/blazepose.h"
+#include "atu/vision/left_right_swaps.h"
 
 namespace atu::fit {
 
@@ -15,12 +17,16 @@ struct ObservationOptions {
   int background_threshold = 235;  // a pixel is background when all channels are above this
   double silhouette_scale = 0.5;   // silhouettes at this fraction of the working size
   double min_confidence = 0.3;     // landmarks below this visibility get confidence 0
+  // Relabel the frames BlazePose reads mirrored (vision/left_right_swaps.h) before smoothing.
+  bool repair_mirrored = true;
+  vision::LeftRightSwapOptions mirrored;
 };
 
 struct ObservationReport {
   int frames = 0;
   int frames_without_person = 0;
   std::vector<int> missing;  // indices of frames without a person
+  std::vector<int> mirrored;  // frames BlazePose read mirrored, relabelled
 };
 
 // frames: the video (any size with the camera's aspect ratio); camera: the working view, in

@@ -3,13 +3,10 @@
 #include "atu/core/log.h"
 #include "atu/geometry/triangle_mesh.h"
 #include "atu/render/shade.h"
+#include "atu/vision/left_right_swaps.h"
 
 namespace atu::vision {
 namespace {
-
-// BlazePose's left-right landmark pairs (eyes, ears, mouth, and the limbs).
-constexpr int kLeftRight[][2] = {{1, 4},   {2, 5},   {3, 6},   {7, 8},   {9, 10},  {11, 12}, {13, 14}, {15, 16},
-                                 {17, 18}, {19, 20}, {21, 22}, {23, 24}, {25, 26}, {27, 28}, {29, 30}, {31, 32}};
 
 void triangulate_all(MultiViewLandmarks& out) {
   for (int l = 0; l < 33; ++l) {
@@ -28,7 +25,7 @@ void triangulate_all(MultiViewLandmarks& out) {
 double paired_error(const MultiViewLandmarks& m, size_t view, bool swapped) {
   const render::Camera& camera = m.cameras[view];
   double sum = 0;
-  for (const auto& pair : kLeftRight) {
+  for (const auto& pair : kLeftRightLandmarks) {
     for (int side = 0; side < 2; ++side) {
       const TriangulatedPoint& p = m.landmarks[pair[side]];
       const Landmark& lm = m.views[view].landmarks[pair[swapped ? 1 - side : side]];
@@ -74,7 +71,7 @@ MultiViewLandmarks triangulate_mesh_landmarks(const MatX3f& vertices, const MatX
   for (size_t v = 0; v < out.views.size(); ++v) {
     if (!out.views[v].found) continue;
     if (paired_error(out, v, true) < 0.5 * paired_error(out, v, false)) {
-      for (const auto& pair : kLeftRight) std::swap(out.views[v].landmarks[pair[0]], out.views[v].landmarks[pair[1]]);
+      swap_left_right_labels(out.views[v].landmarks);
       ++swapped;
     }
   }

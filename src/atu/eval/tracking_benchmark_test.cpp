@@ -1,0 +1,88 @@
+#include "atu/eval/tracking_benchmark.h"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "atu/body/model_spec.h"
+#include "atu/core/testing.h"
+#include "atu/fit/tracking_observations.h"
+#include "atu/render/project.h"
+#include "atu/vision/model_files.h"
+
+namespace atu::eval {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Per frame, how far (degrees) the observed hip line's heading is from the truth's, and
+// whether the frame says anything (hips seen, hip line mostly horizontal).
+struct HeadingErrors {
+  std::vector<double> degrees;
+  std::vector<bool> counted;
+};
+
+HeadingErrors hip_heading_errors(const fit::TrackingObservations& obs, const TrackingVideo& video) {
+  const torch::Tensor cam_from_world = render::cam_from_world_rotations({video.reference.camera}, 1, torch::kFloat32)[0];
+  const torch::Tensor truth = torch::matmul(video.gt_landmarks, cam_from_world.t());  // camera axes
+  const auto heading = [](const torch::Tensor& points, int t) {
+    const torch::Tensor v = points[t][23] - points[t][24];
+    return std::atan2(v[2].item<double>(), v[0].item<double>());
+  };
+  HeadingErrors e;
+  for (int t = 0; t < obs.frames(); ++t) {
+    const torch::Tensor v = obs.world_landmarks[t][23] - obs.world_landmarks[t][24];
+    const double horizontal = std::hypot(v[0].item<double>(), v[2].item<double>()) / std::max(1e-9, v.norm().item<double>());
+    const bool seen = obs.landmarks[t][23][2].item<float>() > 0 && obs.landmarks[t][24][2].item<float>() > 0;
+    e.counted.push_back(seen && horizontal > 0.7);
+    e.degrees.push_back(std::abs(std::remainder(heading(obs.world_landmarks, t) - heading(truth, t), 2 * M_PI)) * 180 / M_PI);
+  }
+  return e;
+}
+
+// The benchmark's MakeHuman walk, which BlazePose reads mirrored for a dozen frames before
+// the walker turns away from the camera: the repair must give those frames back their labels.
+TEST(TrackingBenchmark, MakeHumanWalkIsNotReadMirroredBeforeItsTurn) {
+  if (!fs::exists(vision::models_dir() / "pose_landmark_full.tflite")) GTEST_SKIP() << "BlazePose models not installed (run ./setup.sh)";
+  TrackingBenchmarkOptions options;
+  options.shared_dir = atu::testing::shared_data_dir();
+  options.debian_models_dir = atu::testing::assimp_models_dir();
+  ATU_REQUIRE_FILE(options.shared_dir / "makehuman");
+  ATU_REQUIRE_FILE(options.debian_models_dir / "BVH" / "01_01.bvh");
+  TrackingSequence walk;
+  for (const TrackingSequence& s : parse_tracking_sequences(default_tracking_sequences_json(), "default"))
+    if (s.name == "walk_makehuman") walk = s;
+  ASSERT_EQ(walk.name, "walk_makehuman");
+  const body::BodyModel model(body::load_body_model("makehuman:" + (options.shared_dir / "makehuman").string()));
+  const TrackingVideo video = make_tracking_video(model, walk, options);
+  vision::BlazePose pose;
+  const auto observe = [&](bool repair, fit::ObservationReport& report) {
+    fit::ObservationOptions o;
+    o.repair_mirrored = repair;
+    return hip_heading_errors(fit::make_tracking_observations(video.frames, walk.fps, video.reference.camera, pose, o, &report), video);
+  };
+  fit::ObservationReport as_read_report, repaired_report;
+  const HeadingErrors as_read = observe(false, as_read_report);
+  const HeadingErrors repaired = observe(true, repaired_report);
+  EXPECT_TRUE(as_read_report.mirrored.empty());
+  int mirrored_as_read = 0, counted = 0;
+  double worst = 0, sum_as_read = 0, sum_repaired = 0;
+  for (size_t t = 0; t < repaired.degrees.size(); ++t) {
+    if (!repaired.counted[t]) continue;
+    ++counted;
+    mirrored_as_read += as_read.degrees[t] > 120;
+    worst = std::max(worst, repaired.degrees[t]);
+    sum_as_read += as_read.degrees[t], sum_repaired += repaired.degrees[t];
+  }
+  std::printf("%d frames counted; %d read mirrored as read (> 120 deg off), %zu relabelled; hip heading error mean %.1f deg "
+              "as read, %.1f repaired, worst after repair %.1f\n",
+              counted, mirrored_as_read, repaired_report.mirrored.size(), sum_as_read / counted, sum_repaired / counted, worst);
+  EXPECT_GT(counted, 100);
+  EXPECT_GE(mirrored_as_read, 5) << "BlazePose no longer reads this walk mirrored: the test has lost its case";
+  EXPECT_GE(static_cast<int>(repaired_report.mirrored.size()), mirrored_as_read);
+  EXPECT_LT(worst, 45);
+  EXPECT_LT(sum_repaired, 0.8 * sum_as_read);
+}
+
+}  // namespace
+}  // namespace atu::eval
