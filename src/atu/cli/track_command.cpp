@@ -51,6 +51,12 @@ void add_tracker_options(CLI::App* sub, fit::TrackerOptions& t) {
   sub->add_flag("--offsets,!--no-offsets", t.offsets, "Per-vertex offsets on the deformed mesh, regularised by ARAP")->capture_default_str();
   sub->add_option("--converge-window", t.converge_window, "Stop when a window's mean loss improves < 0.1% (0: never)")->capture_default_str();
   sub->add_option("--seed", t.seed, "Random seed")->capture_default_str();
+  sub->add_option("--poor-fit", t.poor_fit_threshold, "A frame whose landmarks lie more than this many image heights from the "
+                  "tracked body's (median) is reported as poorly fit")->check(CLI::Range(0.0, 1.0))->capture_default_str();
+  sub->add_option("--diverged-fraction", t.diverged_fraction, "More frames than this share poorly fit at the end of the "
+                  "warm-up and the fit has gone wrong: the warm-up starts again")->check(CLI::Range(0.0, 1.0))->capture_default_str();
+  sub->add_option("--restarts", t.restarts, "At most this many fresh warm-ups (seed + 1, + 2, ...) when one goes wrong "
+                  "(0: warn only)")->check(CLI::Range(0, 20))->capture_default_str();
 }
 
 void add_observation_options(CLI::App* sub, fit::ObservationOptions& o) {

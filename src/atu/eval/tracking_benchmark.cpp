@@ -172,6 +172,16 @@ std::string TrackingBenchmarkResult::table() const {
     s += fmt::format("(registration pose held for every frame: MPJPE {:.4f} m, PVE {:.4f} m; {} sequences)\n", init.mpjpe,
                      init.pve, sequences.size());
   }
+  // What the divergence guard saw, where it saw anything.
+  for (size_t m = 0; m < methods.size(); ++m) {
+    for (size_t q = 0; q < results[m].size(); ++q) {
+      const MethodSequenceResult& r = results[m][q];
+      if (r.restarts > 0 || r.frames_poorly_fit > 0) {
+        s += fmt::format("({} / {}: {} warm-ups started again, {} frames poorly fit)\n", methods[m], sequences[q].name,
+                         r.restarts, r.frames_poorly_fit);
+      }
+    }
+  }
   return s;
 }
 
@@ -192,6 +202,9 @@ nlohmann::json TrackingBenchmarkResult::to_json() const {
       r["seconds"] = results[m][s].seconds;
       r["initial"] = errors_json(results[m][s].initial);
       r["timings"] = results[m][s].timings;
+      r["landmark_fit"] = results[m][s].landmark_fit;
+      r["frames_poorly_fit"] = results[m][s].frames_poorly_fit;
+      r["restarts"] = results[m][s].restarts;
       per.push_back(r);
     }
     j["per_sequence"] = per;
@@ -216,7 +229,11 @@ nlohmann::json TrackingBenchmarkResult::to_json() const {
                      {"depth_error", "m, mean |camera-depth component| of the root-relative joint error"},
                      {"image_plane_error", "m, mean image-plane component of the root-relative joint error"},
                      {"first_frame_mpjpe", "m, frame 0 (the registration, where tracking starts)"},
-                     {"seconds", "tracking only, per sequence"}}},
+                     {"seconds", "tracking only, per sequence"},
+                     {"landmark_fit", "image heights, the median frame's median distance of the observed landmarks from the "
+                                      "tracked body's (the divergence guard's measure)"},
+                     {"frames_poorly_fit", "frames whose landmark distance exceeds the guard's threshold"},
+                     {"restarts", "warm-ups the divergence guard started again"}}},
           {"sequences", seq}};
 }
 
@@ -359,6 +376,11 @@ TrackingBenchmarkResult run_tracking_benchmark(const std::vector<TrackingSequenc
       seconds[method] = w.seconds();
       return done.emplace(method, std::move(r)).first->second;
     };
+    const auto guard_view = [](const fit::TrackingResult& r, MethodSequenceResult& msr) {
+      msr.landmark_fit = r.landmark_fit.median;
+      msr.frames_poorly_fit = static_cast<int>(r.landmark_fit.poor.size());
+      msr.restarts = r.restarts;
+    };
     for (size_t m = 0; m < options.methods.size(); ++m) {
       const std::string& method = options.methods[m];
       MethodSequenceResult msr;
@@ -371,17 +393,20 @@ TrackingBenchmarkResult run_tracking_benchmark(const std::vector<TrackingSequenc
         save_tracks(method, joints, vertices, {}, {});
         msr.seconds = seconds["per_frame"];
         msr.timings = r.timings.report();
+        guard_view(r, msr);
       } else {
         const fit::TrackingResult& r = run(method);
         msr.errors = errors(r.body_joints, r.body_vertices);
         save_tracks(method, r.body_joints, r.body_vertices, r.pose, r.global_rotation);
         msr.seconds = seconds[method];
         msr.timings = r.timings.report();
+        guard_view(r, msr);
       }
       spdlog::info("bench tracking: {} / {}: MPJPE {:.4f} m (depth {:.4f}, image plane {:.4f}, frame 0 {:.4f}), PVE {:.4f} m, "
-                   "accel {:.3f} m/s^2 (initial MPJPE {:.4f}), {:.1f} s", seq.name, method, msr.errors.mpjpe,
-                   msr.errors.depth_error, msr.errors.image_plane_error, msr.errors.first_frame_mpjpe, msr.errors.pve,
-                   msr.errors.accel, initial.mpjpe, msr.seconds);
+                   "accel {:.3f} m/s^2 (initial MPJPE {:.4f}), {:.1f} s; landmarks {:.1f} px off (median frame), {} frames poorly fit, "
+                   "{} restarts", seq.name, method, msr.errors.mpjpe, msr.errors.depth_error, msr.errors.image_plane_error,
+                   msr.errors.first_frame_mpjpe, msr.errors.pve, msr.errors.accel, initial.mpjpe, msr.seconds,
+                   msr.landmark_fit * options.height, msr.frames_poorly_fit, msr.restarts);
       result.results[m].push_back(msr);
     }
   }

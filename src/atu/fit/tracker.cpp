@@ -241,6 +241,38 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
     }
   }
 
+  // The divergence guard (fit/landmark_fit.h): the landmark fit of body points (T,33,3), and of
+  // the trajectory as it stands (no output filter; keypoints only, in chunks).
+  const auto landmark_fit_of = [&](const torch::Tensor& points) {
+    const torch::Tensor px = render::project_vertices(points, {obs.camera}).pixels;
+    return measure_landmark_fit(px, observed_landmarks, landmark_valid[0], obs.camera.height, o.poor_fit_threshold);
+  };
+  const auto fit_of_trajectory = [&] {
+    torch::NoGradGuard no_grad;
+    std::vector<torch::Tensor> points;
+    for (int f = 0; f < T; f += 64) points.push_back(deform(torch::arange(f, std::min(T, f + 64), torch::kInt64), false).points.blazepose);
+    return landmark_fit_of(torch::cat(points));
+  };
+  // The trajectory's parameters set to `values`, Adam's moments gone.
+  const auto set_trajectory = [&](const std::vector<torch::Tensor>& values) {
+    torch::NoGradGuard no_grad;
+    const std::vector<torch::Tensor> to = trajectory->parameters();
+    for (size_t k = 0; k < to.size(); ++k) to[k].copy_(values[k]);
+    adam.state().clear();
+  };
+  // A fresh start: the trajectory initialised as a new one with `seed`, the offsets zero.
+  const auto initialise_again = [&](uint64_t seed) {
+    torch::manual_seed(seed);
+    set_trajectory(Trajectory(T, J, o.trajectory)->parameters());
+    torch::NoGradGuard no_grad;
+    if (offsets.defined()) offsets.zero_();
+  };
+  int attempt = 0;  // warm-ups started again so far; the batches' seed is o.seed + attempt
+  // The best warm-up so far that went wrong, by its share of poorly fit frames, and its
+  // parameters (kept in the checkpoint, so that a resumed run chooses as an uninterrupted one).
+  double best_share = 2;
+  std::vector<torch::Tensor> best_parameters;
+
   // Resume.
   int start = 0;
   double previous_window = -1, window_sum = 0;
@@ -255,7 +287,7 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
       fail(ErrorCode::kBadValue, kStage, o.checkpoint.string(), "the checkpoint was written by another version of atu (its "
            "log has {} terms, this one {}): remove it or run without --resume", log.dim() == 2 ? log.size(1) - 2 : -1, kTermCount);
     }
-    if (meta.size(0) != 4 || meta[1].item<int64_t>() != T) {
+    if (meta.size(0) < 4 || meta.size(0) > 6 || meta[1].item<int64_t>() != T) {
       fail(ErrorCode::kBadValue, kStage, o.checkpoint.string(), "the checkpoint is for {} frames, the video has {}",
            meta.size(0) > 1 ? meta[1].item<int64_t>() : -1, T);
     }
@@ -269,6 +301,15 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
     start = static_cast<int>(meta[0].item<double>());
     previous_window = meta[2].item<double>();
     window_sum = meta[3].item<double>();
+    if (meta.size(0) >= 5) attempt = static_cast<int>(meta[4].item<double>());
+    if (meta.size(0) >= 6) best_share = meta[5].item<double>();
+    if (best_share <= 1) {
+      for (size_t k = 0; k < trajectory->parameters().size(); ++k) {
+        torch::Tensor p;
+        archive.read(fmt::format("best_parameter_{}", k), p);
+        best_parameters.push_back(p);
+      }
+    }
     for (int64_t r = 0; r < log.size(0); ++r) {
       TrackingLogEntry e;
       e.iteration = static_cast<int>(log[r][0].item<double>());
@@ -285,8 +326,10 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
     trajectory->save(archive);
     if (offsets.defined()) archive.write("offsets", offsets.detach());
     adam.save(archive);
-    archive.write("meta", torch::tensor({static_cast<double>(iteration), static_cast<double>(T), previous_window, window_sum},
+    archive.write("meta", torch::tensor({static_cast<double>(iteration), static_cast<double>(T), previous_window, window_sum,
+                                         static_cast<double>(attempt), best_share},
                                         torch::kFloat64));
+    for (size_t k = 0; k < best_parameters.size(); ++k) archive.write(fmt::format("best_parameter_{}", k), best_parameters[k]);
     torch::Tensor log = torch::zeros({static_cast<int64_t>(result.log.size()), kTermCount + 2}, torch::kFloat64);
     for (size_t r = 0; r < result.log.size(); ++r) {
       log[r][0] = result.log[r].iteration;
@@ -309,13 +352,52 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
 
   Progress progress("tracking", total_iterations);
   progress.set(start);
-  int it = start;
+  int it = start, steps = 0;
   for (; it < total_iterations; ++it) {
-    if (o.stop_after >= 0 && it - start >= o.stop_after) {
+    if (o.stop_after >= 0 && steps >= o.stop_after) {
       result.interrupted = true;
       break;
     }
-    const torch::Tensor frames = batch_frames(T, o.batch, o.seed, it);
+    if (it == warmup && warmup > 0) {
+      ScopedTimer timer(result.timings, "divergence guard");
+      LandmarkFit fit = fit_of_trajectory();
+      const double share = fit.measured > 0 ? static_cast<double>(fit.poor.size()) / fit.measured : 0.0;
+      const double px = obs.camera.height;
+      if (fit.measured > 0) {
+        spdlog::info("tracking: after the warm-up the landmarks lie {:.1f} px from the body's (median frame; 90% within {:.1f}, "
+                     "worst {:.1f}); {} of {} frames beyond {:.0f} px",
+                     fit.median * px, fit.p90 * px, fit.worst * px, fit.poor.size(), fit.measured, o.poor_fit_threshold * px);
+      }
+      const bool diverged = share > o.diverged_fraction;
+      if (diverged && share < best_share) {
+        best_share = share;
+        best_parameters.clear();
+        for (const torch::Tensor& p : trajectory->parameters()) best_parameters.push_back(p.detach().clone());
+      }
+      if (diverged && attempt < o.restarts) {
+        ++attempt;
+        spdlog::warn("tracking: the warm-up went wrong ({} of {} frames' landmarks more than {:.0f} px from the body's: frames {}); "
+                     "starting it again from a fresh initialisation (seed {}; restart {} of at most {})",
+                     fit.poor.size(), fit.measured, o.poor_fit_threshold * px, frame_runs(fit.poor), o.seed + attempt, attempt,
+                     o.restarts);
+        initialise_again(o.seed + attempt);
+        result.log.clear();
+        it = -1;  // the loop's ++ starts the warm-up again
+        progress.set(0);
+        continue;
+      }
+      if (diverged) {
+        if (share > best_share) {
+          set_trajectory(best_parameters);
+          fit = fit_of_trajectory();
+        }
+        spdlog::warn("tracking: every warm-up went wrong ({} attempts); the full fit goes on from the best ({} of {} frames poorly "
+                     "fit: frames {}), and its result may be poor there",
+                     attempt + 1, fit.poor.size(), fit.measured, frame_runs(fit.poor));
+      }
+      result.warmup_fit = std::move(fit);
+    }
+    const torch::Tensor frames = batch_frames(T, o.batch, o.seed + attempt, it);
     if (o.learning_rate_end != 1.0) set_learning_rates(it);
     const int64_t B = frames.size(0);
     const bool warming_up = it < warmup;  // landmark terms only: no mesh, no render
@@ -450,6 +532,7 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
     }
     const double value = loss.item<double>();
     if (!std::isfinite(value)) fail(ErrorCode::kInternal, kStage, "", "the loss became {} at iteration {}", value, it);
+    ++steps;
     const int done = it + 1;
     if (done % o.log_every == 0 || done == total_iterations) {
       TrackingLogEntry e;
@@ -505,7 +588,7 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
     r.translation_delta = gaussian_smooth_in_time(all.translation_delta, sigma, SequenceEdges::kOddReflect);
     return r;
   }();
-  std::vector<torch::Tensor> pose, rotation, translation, body_v, joints, mesh;
+  std::vector<torch::Tensor> pose, rotation, translation, body_v, joints, mesh, blazepose;
   for (int f = 0; f < T; f += o.batch) {
     const int64_t end = std::min(T, f + o.batch);
     const torch::Tensor frames = torch::arange(f, end, torch::kInt64);
@@ -518,6 +601,7 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
     body_v.push_back(s.body.vertices);
     joints.push_back(s.points.smpl);
     mesh.push_back(s.mesh);
+    blazepose.push_back(s.points.blazepose);
   }
   result.betas = registration.betas.clone();
   result.scale = registration.scale;
@@ -527,6 +611,22 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
   result.body_vertices = torch::cat(body_v);
   result.body_joints = torch::cat(joints);
   result.mesh_vertices = torch::cat(mesh);
+  result.restarts = attempt;
+  result.landmark_fit = landmark_fit_of(torch::cat(blazepose));
+  {
+    const LandmarkFit& fit = result.landmark_fit;
+    const double px = obs.camera.height;
+    if (fit.measured > 0) {
+      spdlog::info("tracking: the landmarks lie {:.1f} px from the tracked body's (median frame; 90% within {:.1f}, worst {:.1f})",
+                   fit.median * px, fit.p90 * px, fit.worst * px);
+    } else {
+      spdlog::info("tracking: no frame has {} confident landmarks: the fit's check measured nothing", kMinFitLandmarks);
+    }
+    if (!fit.poor.empty()) {
+      spdlog::warn("tracking: {} of {} frames are poorly fit (their landmarks more than {:.0f} px from the body's): frames {}",
+                   fit.poor.size(), fit.measured, o.poor_fit_threshold * px, frame_runs(fit.poor));
+    }
+  }
   if (!torch::isfinite(result.mesh_vertices).all().item<bool>()) {
     fail(ErrorCode::kInternal, kStage, "", "the tracked meshes hold NaN or Inf");
   }

@@ -35,6 +35,7 @@
 #include "atu/body/pose_prior.h"
 #include "atu/core/timer.h"
 #include "atu/fit/binding.h"
+#include "atu/fit/landmark_fit.h"
 #include "atu/fit/registration.h"
 #include "atu/fit/shading_term.h"
 #include "atu/fit/trajectory.h"
@@ -146,6 +147,17 @@ struct TrackerOptions {
   // (silhouette_mismatch); false: BCE of the soft silhouette, which shrinks a dense mesh.
   bool debias_silhouette = true;
   render::SoftSilhouetteOptions silhouette{1.0, 1e-4, 1e-3};  // sigma in px^2 at the silhouettes' size
+  // The divergence guard (fit/landmark_fit.h; not in the paper). A frame is poorly fit when the
+  // median distance between its confident landmarks and the body's projected ones exceeds
+  // poor_fit_threshold image heights.
+  double poor_fit_threshold = 0.05;
+  // At the end of the warm-up, more than diverged_fraction of the frames poorly fit means the fit
+  // has gone wrong (it rarely recovers: MakeHuman's walk, its mirrored frames left as BlazePose
+  // read them, turned the body 100 degrees off the truth during the warm-up and ended at MPJPE
+  // 0.19 m; README, Tracking); the warm-up then starts again from a fresh initialisation and
+  // batch order (seed + 1, + 2, ...), at most `restarts` times, and the best attempt goes on.
+  double diverged_fraction = 0.25;
+  int restarts = 2;
   int converge_window = 200;      // stop when the mean loss of a window improves < 0.1%; 0: never
   int log_every = 50;
   int checkpoint_every = 200;
@@ -177,6 +189,10 @@ struct TrackingResult {
   int resumed_at = -1;            // the checkpoint's iteration, -1 when started fresh
   bool converged = false;
   double landmark_bias_px = 0;    // the largest frame-0 landmark bias removed
+  // The output's landmark fit (every frame; the divergence guard's measure), and the warm-up's
+  // (of the attempt kept; measured = 0 without a warm-up or when resumed past it).
+  LandmarkFit landmark_fit, warmup_fit;
+  int restarts = 0;               // warm-ups started again by the divergence guard
   bool interrupted = false;       // stop_after reached
 };
 

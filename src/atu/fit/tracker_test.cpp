@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <functional>
 #include <memory>
 
@@ -320,12 +321,56 @@ TEST(Tracker, LandmarkWarmupMovesTheBodyWithoutRenderingAndResumesAcrossItsEnd) 
   EXPECT_EQ(warm.timings.entries().at("term silhouette").calls, 1);
   EXPECT_LT((warm.body_joints[0] - s->gt_joints[0]).abs().max().item<double>(), 1e-4);  // frame 0 pinned
   EXPECT_TRUE(torch::isfinite(warm.mesh_vertices).all().item<bool>());
+  // The divergence guard measured the warm-up and the output, found nothing and restarted nothing.
+  EXPECT_EQ(warm.restarts, 0);
+  EXPECT_EQ(warm.warmup_fit.measured, 8);
+  EXPECT_TRUE(warm.warmup_fit.poor.empty());
+  EXPECT_EQ(warm.landmark_fit.measured, 8);
+  EXPECT_TRUE(warm.landmark_fit.poor.empty()) << frame_runs(warm.landmark_fit.poor);
+  EXPECT_TRUE(warm.timings.entries().count("divergence guard"));
 
   // Killed after the warm-up's last checkpoint and resumed: as if never stopped.
   o.warmup_epochs = 15;
   o.iterations = 25;
   o.checkpoint_every = 10;
   expect_resume_ends_like_the_whole_run(*s, o, "tracker_warmup_resume", 18, 10);  // the checkpoint at 10 is inside the warm-up
+}
+
+TEST(Tracker, AWarmupThatGoesWrongStartsAgainAndTheOutputSaysWhichFramesArePoorlyFit) {
+  auto s = make_sequence();
+  if (!s) GTEST_SKIP() << "assimp-testmodels not installed";
+  // Frames 4-7 get landmarks no body can meet (points strewn over the image): half the frames
+  // stay poorly fit whatever the start, so every warm-up "goes wrong".
+  for (int t = 4; t < 8; ++t) {
+    for (int k = 0; k < 33; ++k) {
+      s->obs.landmarks[t][k][0] = static_cast<float>((k * 37 + t * 11) % 96);
+      s->obs.landmarks[t][k][1] = static_cast<float>((k * 53 + t * 29) % 160);
+    }
+  }
+  TrackerOptions o = quick_options();
+  o.warmup_epochs = 15;  // 15 iterations per warm-up
+  o.iterations = 5;
+  o.restarts = 2;
+  const TrackingResult r = track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, s->obs, nullptr, o);
+  EXPECT_EQ(r.restarts, 2);
+  EXPECT_EQ(r.iterations, 20);
+  EXPECT_EQ(r.warmup_fit.measured, 8);
+  for (int t = 4; t < 8; ++t) {
+    EXPECT_NE(std::find(r.warmup_fit.poor.begin(), r.warmup_fit.poor.end(), t), r.warmup_fit.poor.end()) << t;
+    EXPECT_NE(std::find(r.landmark_fit.poor.begin(), r.landmark_fit.poor.end(), t), r.landmark_fit.poor.end()) << t;
+  }
+  EXPECT_EQ(r.landmark_fit.error[0].item<float>() < o.poor_fit_threshold, true);  // frame 0: the registration
+  EXPECT_GT(r.landmark_fit.error[5].item<float>(), o.poor_fit_threshold);
+  EXPECT_TRUE(torch::isfinite(r.mesh_vertices).all().item<bool>());
+  EXPECT_EQ(r.log.size(), 2u);  // the kept attempt's: iterations 10 and 20 (the earlier attempts' are gone)
+  // Without restarts it only says so.
+  o.restarts = 0;
+  EXPECT_EQ(track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, s->obs, nullptr, o).restarts, 0);
+  // Killed in the third attempt (15 + 15 + 7 steps; its checkpoint at 10 holds the attempt and
+  // the best one so far) and resumed: as if never stopped.
+  o.restarts = 2;
+  o.checkpoint_every = 10;
+  expect_resume_ends_like_the_whole_run(*s, o, "tracker_restart_resume", 37, 10);
 }
 
 TEST(Tracker, FramesWithoutAPersonDropTheirLandmarksWithoutNaN) {

@@ -19,6 +19,16 @@ std::vector<float> floats(const torch::Tensor& t) {
 
 std::vector<int64_t> shape_of(const torch::Tensor& t) { return t.sizes().vec(); }
 
+// The divergence guard's measure (fit/landmark_fit.h) in pixels of the working size; per_frame_px
+// -1 where a frame has too few confident landmarks.
+nlohmann::json landmark_fit_json(const fit::LandmarkFit& fit, int height) {
+  if (!fit.error.defined()) return nullptr;
+  std::vector<double> per_frame;
+  for (float e : floats(fit.error)) per_frame.push_back(e < 0 ? -1.0 : e * height);
+  return {{"median_px", fit.median * height}, {"p90_px", fit.p90 * height}, {"worst_px", fit.worst * height},
+          {"poorly_fit_frames", fit.poor}, {"per_frame_px", per_frame}};
+}
+
 }  // namespace
 
 render::Camera conditioning_camera(const MatX3f& normalized_vertices, int width, int height) {
@@ -112,6 +122,9 @@ void write_tracking(const std::filesystem::path& dir, const InputMesh& input, co
                                  {"resumed_at", r.resumed_at},
                                  {"frames_without_person", tracked.observations.missing},
                                  {"first_frame_iou", tracked.first_frame_iou},
+                                 {"landmark_fit", landmark_fit_json(r.landmark_fit, tracked.camera.height)},
+                                 {"warmup_landmark_fit", landmark_fit_json(r.warmup_fit, tracked.camera.height)},
+                                 {"restarts", r.restarts},
                                  {"timings", timings},
                                  {"log", log}};
   write_file_atomic(dir / "tracking.json", report.dump(2) + "\n", "tracking");

@@ -3,7 +3,8 @@
 //   tracking.npz    pose (T,J,3), global_rotation (T,3,3), translation (T,3), betas (S),
 //                   scale (), body_joints (T,24,3) and mesh_vertices (T,V,3) normalised frame,
 //                   fps (), model, joint_names (text)
-//   tracking.json   iterations, loss log, timings, frames without a person, first-frame check
+//   tracking.json   iterations, loss log, timings, frames without a person, first-frame check,
+//                   the landmark fit per frame (the divergence guard's measure), its restarts
 //   view.json       the camera (working size) and the mesh's normalisation
 //   frames/frame_NNNN.ply  the deformed input mesh per frame, in the input file's frame
 //   checkpoint.pt   the tracker's checkpoint (resume with --resume)

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "atu/body/default_body.h"
+#include "atu/core/atomic_file.h"
 #include "atu/core/error.h"
 #include "atu/core/runtime.h"
 #include "atu/core/testing.h"
@@ -62,6 +63,13 @@ TEST(TrackingStage, StillVideoTracksAndWritesItsFiles) {
   }
   const io::NpzArchive npz = io::read_npz(dir / "tracking.npz");
   EXPECT_EQ(npz.at("pose").shape, (std::vector<int64_t>{4, f.model.num_joints(), 3}));
+  // The divergence guard's measure, per frame, in the working size's pixels.
+  const nlohmann::json report = nlohmann::json::parse(read_file(dir / "tracking.json", "test"));
+  ASSERT_TRUE(report.contains("landmark_fit")) << report.dump().substr(0, 300);
+  EXPECT_EQ(report["landmark_fit"]["per_frame_px"].size(), 4u);
+  EXPECT_LT(report["landmark_fit"]["median_px"].get<double>(), 0.05 * 320);
+  EXPECT_TRUE(report["landmark_fit"]["poorly_fit_frames"].empty());
+  EXPECT_EQ(report["restarts"].get<int>(), 0);
   // A still video stays (nearly) still, the 3D-landmark term on (the default): the mesh moves
   // by millimetres at most. Measured 0.045 after 20 steps with the term off (normalised units;
   // the bias the frame-0 calibration leaves) and 0.235 with it on while frame 0's bias was kept
