@@ -391,9 +391,15 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
           set_trajectory(best_parameters);
           fit = fit_of_trajectory();
         }
-        spdlog::warn("tracking: every warm-up went wrong ({} attempts); the full fit goes on from the best ({} of {} frames poorly "
-                     "fit: frames {}), and its result may be poor there",
-                     attempt + 1, fit.poor.size(), fit.measured, frame_runs(fit.poor));
+        if (attempt == 0) {
+          spdlog::warn("tracking: the warm-up went wrong ({} of {} frames poorly fit: frames {}); without restarts the full fit "
+                       "goes on from it, and its result may be poor there",
+                       fit.poor.size(), fit.measured, frame_runs(fit.poor));
+        } else {
+          spdlog::warn("tracking: every warm-up went wrong ({} attempts); the full fit goes on from the best ({} of {} frames "
+                       "poorly fit: frames {}), and its result may be poor there",
+                       attempt + 1, fit.poor.size(), fit.measured, frame_runs(fit.poor));
+        }
       }
       result.warmup_fit = std::move(fit);
     }
