@@ -13,4 +13,4 @@ if(ATU_BUILD_TESTS OR ATU_BUILD_BENCHMARKS)
     ATU_OPENCV_DATA_DIR="${ATU_OPENCV_DATA_DIR}")
 endif()
 
-atu_layer_tests(core SOURCES atomic_file_test.cpp digest_test.cpp parallel_test.cpp error_test.cpp)
+atu_layer_tests(core SOURCES atomic_file_test.cpp digest_test.cpp parallel_test.cpp error_test.cpp median_test.cpp)

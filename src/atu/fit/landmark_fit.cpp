@@ -6,19 +6,9 @@
 #include <fmt/format.h>
 
 #include "atu/core/error.h"
+#include "atu/core/median.h"
 
 namespace atu::fit {
-namespace {
-
-double median_of(std::vector<double> v) {
-  const size_t mid = v.size() / 2;
-  std::nth_element(v.begin(), v.begin() + mid, v.end());
-  if (v.size() % 2 == 1) return v[mid];
-  const double upper = v[mid];
-  return 0.5 * (upper + *std::max_element(v.begin(), v.begin() + mid));
-}
-
-}  // namespace
 
 LandmarkFit measure_landmark_fit(const torch::Tensor& projected, const torch::Tensor& observed, const torch::Tensor& valid,
                                  double image_height, double poor_threshold, double min_confidence) {
@@ -46,17 +36,17 @@ LandmarkFit measure_landmark_fit(const torch::Tensor& projected, const torch::Te
       if (w[t][k] >= min_confidence && std::isfinite(d[t][k])) seen.push_back(d[t][k]);
     }
     if (static_cast<int>(seen.size()) < kMinFitLandmarks) continue;
-    const double m = median_of(std::move(seen));
+    const double m = median(std::move(seen));
     e[t] = static_cast<float>(m);
     values.push_back(m);
     if (m > poor_threshold) fit.poor.push_back(static_cast<int>(t));
   }
   fit.measured = static_cast<int>(values.size());
   if (!values.empty()) {
-    fit.worst = *std::max_element(values.begin(), values.end());
-    fit.median = median_of(values);
+    fit.median = median(values);
     std::sort(values.begin(), values.end());
-    fit.p90 = values[std::min(values.size() - 1, static_cast<size_t>(std::ceil(0.9 * values.size())) - 1)];
+    fit.worst = values.back();
+    fit.p90 = values[static_cast<size_t>(std::ceil(0.9 * values.size())) - 1];
   }
   return fit;
 }

@@ -359,7 +359,7 @@ TEST(Tracker, AWarmupThatGoesWrongStartsAgainAndTheOutputSaysWhichFramesArePoorl
     EXPECT_NE(std::find(r.warmup_fit.poor.begin(), r.warmup_fit.poor.end(), t), r.warmup_fit.poor.end()) << t;
     EXPECT_NE(std::find(r.landmark_fit.poor.begin(), r.landmark_fit.poor.end(), t), r.landmark_fit.poor.end()) << t;
   }
-  EXPECT_EQ(r.landmark_fit.error[0].item<float>() < o.poor_fit_threshold, true);  // frame 0: the registration
+  EXPECT_LT(r.landmark_fit.error[0].item<float>(), o.poor_fit_threshold);  // frame 0: the registration
   EXPECT_GT(r.landmark_fit.error[5].item<float>(), o.poor_fit_threshold);
   EXPECT_TRUE(torch::isfinite(r.mesh_vertices).all().item<bool>());
   EXPECT_EQ(r.log.size(), 2u);  // the kept attempt's: iterations 10 and 20 (the earlier attempts' are gone)

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "atu/body/pose_limits.h"
+#include "atu/core/median.h"
 
 namespace atu::fit {
 namespace {
@@ -49,11 +50,7 @@ WorldAngleTargets median_angle_targets(const torch::Tensor& angle_in, const torc
       values.push_back(unwrapped[u]);
     }
     if (values.empty()) continue;
-    const size_t mid = values.size() / 2;
-    std::nth_element(values.begin(), values.begin() + mid, values.end());
-    double median = values[mid];
-    if (values.size() % 2 == 0) median = 0.5 * (median + *std::max_element(values.begin(), values.begin() + mid));
-    out.angle[t] = median;
+    out.angle[t] = median(values);
     out.confidence[t] = least;
   }
   return out;
