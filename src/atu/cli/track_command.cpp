@@ -47,6 +47,8 @@ void add_tracker_options(CLI::App* sub, fit::TrackerOptions& t) {
   sub->add_option("--pose-weight", t.pose_weight, "Weight of the pose prior term")->capture_default_str();
   sub->add_option("--limit-weight", t.limit_weight, "Weight of the joint-angle limits")->capture_default_str();
   sub->add_option("--twist-weight", t.twist_weight, "Weight of the limit on the torso's twist (hip line against shoulder line, beyond 60 degrees)")->capture_default_str();
+  sub->add_option("--floor-weight", t.floor_weight, "Weight of the floor term: the feet's joints below the lowest of them at frame 0 (0: off, the default; MPJPE rises with it, README)")->capture_default_str();
+  sub->add_option("--floor-tolerance", t.floor_tolerance, "Body heights the feet may sink below that floor unpenalised")->check(CLI::Range(0.0, 1.0))->capture_default_str();
   sub->add_option("--arap-weight", t.arap_weight, "Weight of ARAP on the deformed mesh (with offsets)")->capture_default_str();
   sub->add_flag("--offsets,!--no-offsets", t.offsets, "Per-vertex offsets on the deformed mesh, regularised by ARAP")->capture_default_str();
   sub->add_option("--converge-window", t.converge_window, "Stop when a window's mean loss improves < 0.1% (0: never)")->capture_default_str();

@@ -23,8 +23,8 @@ namespace {
 constexpr const char* kStage = "tracking";
 const char* const kTerms[] = {"joints",     "silhouette", "features", "temporal", "bending",
                               "pose_prior", "arap",       "offsets",  "limits",   "world", "shading",
-                              "acceleration", "world_twist", "world_heading"};
-constexpr int kTermCount = 14;
+                              "acceleration", "world_twist", "world_heading", "floor"};
+constexpr int kTermCount = 15;
 constexpr int64_t kLeftHip = 23, kRightHip = 24;  // BlazePose indices
 // Mean landmark movement from frame 0 (body heights) at which frame 0's 3D-landmark correction
 // has fallen to 1/e: against each landmark's own movement at 0.1 (the previous rule) it took the
@@ -238,6 +238,25 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
     }
     if (o.world_heading_weight > 0 && valid({23, 24})) {
       observed_heading = make_world_hip_heading_targets(obs.world_landmarks, seen, o.world_angle_window);
+    }
+  }
+
+  // The floor: the lowest of the feet's joints at frame 0 (the registration), up +y in the
+  // normalised frame; heights in frame 0's vertical extent of the joints.
+  torch::Tensor floor_joints;  // (4) SMPL indices of the ankles and feet
+  double floor_height = 0, body_height = 1;
+  if (o.floor_weight > 0) {
+    const std::vector<int64_t> feet = {7, 8, 10, 11};
+    if (std::all_of(feet.begin(), feet.end(), [&](int64_t j) { return model.smpl_joints_valid()[j].item<bool>(); })) {
+      torch::NoGradGuard no_grad;
+      floor_joints = torch::tensor(feet, torch::kInt64);
+      const torch::Tensor y0 = deform(torch::zeros({1}, torch::kInt64), false).points.smpl[0].select(1, 1);  // (24)
+      floor_height = y0.index_select(0, floor_joints).min().item<double>();
+      body_height = std::max(1e-6, y0.max().item<double>() - floor_height);
+      spdlog::info("tracking: floor at frame 0's feet (y {:.3f}); the feet's joints may sink {:.3f} below it", floor_height,
+                   o.floor_tolerance * body_height);
+    } else {
+      spdlog::warn("tracking: {} maps no ankles or feet to SMPL joints; the floor term is off", model.data().name);
     }
   }
 
@@ -518,6 +537,11 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
       if (o.twist_weight > 0 && twist_defined) {
         terms[8] = terms[8] + o.twist_weight * body::torso_twist_loss(s.points.smpl, kMaxTorsoTwistDeg * M_PI / 180.0).mean();
       }
+    }
+    if (floor_joints.defined()) {
+      ScopedTimer timer(result.timings, "term floor");
+      terms[14] = o.floor_weight * floor_penetration(s.points.smpl.index_select(1, floor_joints), floor_height, body_height,
+                                                     o.floor_tolerance);
     }
     if (arap && !warming_up) {
       ScopedTimer timer(result.timings, "term arap");

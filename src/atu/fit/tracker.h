@@ -16,6 +16,7 @@
 //     + w_acc L_acc (second differences of 3D joints and T within a batch; not in the paper)
 //     + w_bend L_ex.ben. + w_theta L_theta (prior latent norm, or |theta - theta_0|^2)
 //     + w_limit L_limits (joint-angle limits, as in registration)
+//     + w_floor L_floor (the feet's joints below frame 0's floor; not in the paper)
 //     + w_arap ARAP(D(S)) + w_offset |Delta|^2
 // The trajectory's output is smoothed along time before it is returned (not in the paper).
 // Every term is logged and timed; a checkpoint (parameters, Adam's state, the log) is written
@@ -132,6 +133,17 @@ struct TrackerOptions {
   // the paper): per-joint limits let a turning body keep its legs facing the camera while its
   // chest follows the landmarks round (README, Tracking).
   double twist_weight = 1.0;
+  // The feet may not sink below the floor (not in the paper; off by default): the ankles' and
+  // feet's joints more than floor_tolerance body heights below the lowest of them at frame 0
+  // (the registration, standing on the floor; +y up) are penalised by the squared excess. A
+  // single view cannot tell a foot set back along its camera ray from one in place, and a
+  // camera above the feet sees a foot set back as one sunk into the floor: the benchmark's
+  // tracks put feet up to 0.17 m below it. At 100 the development set's walk kept its feet
+  // within 0.02 m of the floor (0.07 m below without) but its MPJPE rose from 0.0609 to
+  // 0.0641 m and the dance's from 0.0612 to 0.0708 m: the body moved towards the camera rather
+  // than its feet (README, Tracking). For exports where feet through the floor matter more.
+  double floor_weight = 0.0;
+  double floor_tolerance = 0.01;
   // The trajectory's residuals (pose, rotation, translation) are smoothed along time by a
   // Gaussian of this standard deviation, in seconds, before the output is evaluated (0: off;
   // not in the paper). The MLPs follow some of the landmarks' frame-to-frame jitter, which the

@@ -201,6 +201,42 @@ TEST(Tracker, ShadingResolvesDepthThatTwoDimensionsLeaveOpen) {
   EXPECT_THROW(track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, bad, nullptr, o), Error);
 }
 
+// The lowest of the feet's joints per frame (T), normalised units (+y up).
+torch::Tensor lowest_foot(const torch::Tensor& joints) {
+  return std::get<0>(joints.index_select(1, torch::tensor({7, 8, 10, 11}, torch::kInt64)).select(2, 1).min(1));
+}
+
+TEST(Tracker, FloorTermKeepsTheFeetFromSinkingBelowFrameZerosFloor) {
+  auto s = make_sequence();
+  if (!s) GTEST_SKIP() << "assimp-testmodels not installed";
+  // Every landmark of frames 1-7 observed 12 px lower (of 160) than the truth: the body follows
+  // them down, and its feet sink below frame 0's floor; the floor term holds them.
+  TrackingObservations lower = s->obs;
+  lower.landmarks = s->obs.landmarks.clone();
+  lower.landmarks.slice(0, 1).select(2, 1).add_(12.0);
+  // The landmark warm-up (nothing rendered, so quick), then one full step.
+  TrackerOptions o = quick_options();
+  o.warmup_epochs = 100;
+  o.iterations = 1;
+  const TrackingResult sunk = track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, lower, nullptr, o);
+  o.floor_weight = 100.0;  // off by default (tracker.h)
+  const TrackingResult kept = track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, lower, nullptr, o);
+  const double floor = lowest_foot(s->gt_joints)[0].item<double>();
+  const double height = s->gt_joints[0].select(1, 1).max().item<double>() - floor;
+  const double sunk_below = (floor - lowest_foot(sunk.body_joints)).max().item<double>() / height;
+  const double kept_below = (floor - lowest_foot(kept.body_joints)).max().item<double>() / height;
+  std::printf("deepest foot below frame 0's floor (body heights): without the floor term %.4f, with it %.4f\n", sunk_below,
+              kept_below);
+  EXPECT_GT(sunk_below, 0.03);
+  EXPECT_LT(kept_below, 0.5 * sunk_below);
+  EXPECT_LT(kept_below, 2 * TrackerOptions().floor_tolerance);
+  EXPECT_LT((kept.body_joints[0] - s->gt_joints[0]).abs().max().item<double>(), 1e-4);  // frame 0 still the registration
+  EXPECT_EQ(kept.log.back().terms[14].first, "floor");
+  EXPECT_TRUE(kept.timings.entries().count("term floor"));
+  EXPECT_FALSE(sunk.timings.entries().count("term floor"));
+  EXPECT_TRUE(torch::isfinite(kept.mesh_vertices).all().item<bool>());
+}
+
 // Acceleration error as the benchmark computes it (second differences of pelvis-relative
 // joints), in normalised units per frame^2, from frame 1 on (frame 0 is the rest pose, the
 // clip starts at frame 1).

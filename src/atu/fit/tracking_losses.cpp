@@ -42,6 +42,11 @@ torch::Tensor angle_beyond_zone(const torch::Tensor& angle, const torch::Tensor&
   return (excess * c).sum() / total;
 }
 
+torch::Tensor floor_penetration(const torch::Tensor& points, double floor, double height, double tolerance, int64_t up_axis) {
+  const torch::Tensor below = ((floor - points.select(-1, up_axis)) / height - tolerance).clamp_min(0);
+  return below.pow(2).mean();
+}
+
 torch::Tensor silhouette_bce(const torch::Tensor& alpha, const torch::Tensor& target) {
   const torch::Tensor a = alpha.clamp(1e-4, 1 - 1e-4);
   return -(target * a.log() + (1 - target) * (1 - a).log()).mean();

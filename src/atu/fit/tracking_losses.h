@@ -36,6 +36,13 @@ torch::Tensor geman_mcclure_centred_3d(const torch::Tensor& model, const torch::
 torch::Tensor angle_beyond_zone(const torch::Tensor& angle, const torch::Tensor& target, const torch::Tensor& confidence,
                                 double zone, double sigma = 0);
 
+// Floor penetration: of e = max(0, (floor - y) / height - tolerance) per point, y the points'
+// height (component `up_axis` of points (B,K,3)), the mean of e^2 over the points. floor and
+// height in the points' units, tolerance in heights. The tracker's floor term (not in the
+// paper): its feet may not sink below the frame-0 feet's floor, which a single view cannot
+// tell from a foot set back along its camera ray.
+torch::Tensor floor_penetration(const torch::Tensor& points, double floor, double height, double tolerance, int64_t up_axis = 1);
+
 // Mean binary cross-entropy between a soft silhouette alpha (B,H,W) and a target mask in
 // [0,1] (B,H,W) (eq. silhouette), with alpha clamped away from 0 and 1.
 torch::Tensor silhouette_bce(const torch::Tensor& alpha, const torch::Tensor& target);

@@ -114,6 +114,27 @@ TEST(TrackingLosses, AngleBeyondZoneWrapsAndHasFiniteDifferenceGradients) {
   expect_gradient_matches_finite_differences([&](const torch::Tensor& x) { return angle_beyond_zone(x, target, c, 0.1, 0.5); }, b);
 }
 
+TEST(TrackingLosses, FloorPenetrationPullsOnlyPointsBelowTheFloorBeyondTheTolerance) {
+  // Heights 0.5 (above), -0.005 (within the tolerance of 0.01 of a height 1), -0.21 (0.2 past it).
+  const torch::Tensor p = torch::tensor({0.0, 0.5, 0.0, 1.0, -0.005, 2.0, 0.3, -0.21, 0.1}, torch::kFloat64).view({1, 3, 3});
+  EXPECT_NEAR(floor_penetration(p, 0.0, 1.0, 0.01).item<double>(), 0.04 / 3, 1e-12);
+  // A taller body: the same 0.21 below is 0.105 heights, 0.095 past the tolerance.
+  EXPECT_NEAR(floor_penetration(p, 0.0, 2.0, 0.01).item<double>(), 0.095 * 0.095 / 3, 1e-12);
+  EXPECT_EQ(floor_penetration(p, -1.0, 1.0, 0.01).item<double>(), 0.0);
+  // Another up axis: z.
+  EXPECT_NEAR(floor_penetration(p, 0.0, 1.0, 0.0, 2).item<double>(), 0.0, 1e-12);
+  const torch::Tensor x = p.clone().requires_grad_(true);
+  floor_penetration(x, 0.0, 1.0, 0.01).backward();
+  const torch::Tensor g = x.grad().view({3, 3});
+  EXPECT_EQ(g[0][1].item<double>(), 0.0);
+  EXPECT_EQ(g[1][1].item<double>(), 0.0);
+  EXPECT_LT(g[2][1].item<double>(), 0.0);  // descent raises the sunk point
+  EXPECT_EQ(g.select(1, 0).abs().sum().item<double>() + g.select(1, 2).abs().sum().item<double>(), 0.0);
+  torch::manual_seed(3);
+  const torch::Tensor q = (torch::randn({2, 4, 3}, torch::kFloat64) * 0.3).requires_grad_(true);
+  expect_gradient_matches_finite_differences([&](const torch::Tensor& y) { return floor_penetration(y, 0.1, 1.7, 0.01); }, q);
+}
+
 TEST(TrackingLosses, SilhouetteBceAndTemporal) {
   const torch::Tensor target = torch::tensor({1.0f, 0.0f}).view({1, 1, 2});
   EXPECT_LT(silhouette_bce(target, target).item<double>(), 1e-3);
