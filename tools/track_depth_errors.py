@@ -11,9 +11,12 @@ truth, i.e. the upper body leaning back relative to it) with its first frame's. 
 has the video's BlazePose metric landmarks (`world_landmarks`, with the truth's `gt_landmarks`)
 it also prints their signed depth error, brought to the body's size by one scale fitted on
 frame 0 as the tracker does, for the shoulders' and wrists' midpoints and the nose: at frame 0
-and the mean over the other frames. It also prints the range of the torso's twist (the angle
-about the spine from the hip line to the shoulder line, as `body::torso_twist` measures it) in
-the truth and in the track.
+and the mean over the other frames, and for the ankles' and toes' midpoints. It also prints the
+range of the torso's twist (the angle about the spine from the hip line to the shoulder line, as
+`body::torso_twist` measures it) in the truth and in the track, and how far the feet sink below
+frame 0's floor (the lowest of the ankle and foot joints at frame 0, +y up, as the tracker's
+`--floor-weight` term takes it): the frames whose lowest foot joint lies more than 2 cm below it
+and the deepest, in the truth and in the track.
 """
 import glob
 import os
@@ -21,8 +24,15 @@ import sys
 
 import numpy as np
 
-HEAD = 15  # SMPL joint order, as the benchmark saves it
+HEAD, FEET = 15, [7, 8, 10, 11]  # SMPL joint order, as the benchmark saves it
 NOSE, SHOULDERS, WRISTS, HIPS, FIRST_BODY = 0, (11, 12), (15, 16), (23, 24), 11  # BlazePose order
+ANKLES, TOES = (27, 28), (31, 32)
+
+
+def below_floor(joints):
+    """(T,24,3) world joints (+y up) -> (T) metres the lowest foot joint lies below frame 0's lowest."""
+    lowest = joints[:, FEET, 1].min(axis=1)
+    return lowest[0] - lowest
 
 
 def torso_twist_deg(joints):
@@ -42,7 +52,8 @@ def blazepose_depth_errors(d):
     weight = d["landmarks"][0, :, 2] * (np.arange(33) >= FIRST_BODY)  # frame 0's body points
     scale = (truth[0] * observed[0] * weight[:, None]).sum() / ((observed[0] ** 2) * weight[:, None]).sum()
     depth = (observed * scale - truth)[..., 2]  # (T,33)
-    parts = {"shoulders": depth[:, SHOULDERS].mean(axis=1), "wrists": depth[:, WRISTS].mean(axis=1), "nose": depth[:, NOSE]}
+    parts = {"shoulders": depth[:, SHOULDERS].mean(axis=1), "wrists": depth[:, WRISTS].mean(axis=1), "nose": depth[:, NOSE],
+             "ankles": depth[:, ANKLES].mean(axis=1), "toes": depth[:, TOES].mean(axis=1)}
     return {name: (x[0], x[1:].mean()) for name, x in parts.items()}
 
 
@@ -66,6 +77,9 @@ def main():
         truth_twist, track_twist = torso_twist_deg(d["gt_joints"]), torso_twist_deg(d["joints"])
         print(f"{'':18s} torso twist, degrees: truth {truth_twist.min():+.0f} to {truth_twist.max():+.0f}, "
               f"track {track_twist.min():+.0f} to {track_twist.max():+.0f}")
+        sunk = {"truth": below_floor(d["gt_joints"]), "track": below_floor(d["joints"])}
+        print(f"{'':18s} feet below frame 0's floor: " + ", ".join(
+            f"{k} {(v > 0.02).sum()} frames beyond 0.02 m, deepest {max(v.max(), 0):.3f} m" for k, v in sunk.items()))
         if "world_landmarks" in d and "gt_landmarks" in d:
             parts = blazepose_depth_errors(d)
             print(f"{'':18s} BlazePose 3D depth error, frame 0 / other frames: " +
