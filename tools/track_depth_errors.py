@@ -16,7 +16,10 @@ range of the torso's twist (the angle about the spine from the hip line to the s
 `body::torso_twist` measures it) in the truth and in the track, and how far the feet sink below
 frame 0's floor (the lowest of the ankle and foot joints at frame 0, +y up, as the tracker's
 `--floor-weight` term takes it): the frames whose lowest foot joint lies more than 2 cm below it
-and the deepest, in the truth and in the track.
+and the deepest, in the truth and in the track; and the acceleration error (as the benchmark
+computes it, at 30 fps) beside the truth's own mean |acceleration| (the error of a track without
+any), the track's, and the error the truth itself would have after the tracker's output filter
+(a Gaussian of 0.05 s, 1.5 frames at 30 fps, the ends odd-reflected; `--output-smoothing`).
 """
 import glob
 import os
@@ -27,6 +30,16 @@ import numpy as np
 HEAD, FEET = 15, [7, 8, 10, 11]  # SMPL joint order, as the benchmark saves it
 NOSE, SHOULDERS, WRISTS, HIPS, FIRST_BODY = 0, (11, 12), (15, 16), (23, 24), 11  # BlazePose order
 ANKLES, TOES = (27, 28), (31, 32)
+
+
+def gaussian_smooth(x, sigma):
+    """x (T,...) through a Gaussian of sigma frames along time, the ends odd-reflected as the tracker's filter does."""
+    r = int(3 * sigma) + 1
+    k = np.exp(-0.5 * (np.arange(-r, r + 1) / sigma) ** 2)
+    k /= k.sum()
+    padded = np.concatenate([2 * x[:1] - x[r:0:-1], x, 2 * x[-1:] - x[-2:-r - 2:-1]])
+    flat = padded.reshape(len(padded), -1)
+    return np.stack([np.convolve(flat[:, i], k, mode="valid") for i in range(flat.shape[1])], axis=1).reshape(x.shape)
 
 
 def below_floor(joints):
@@ -77,6 +90,12 @@ def main():
         truth_twist, track_twist = torso_twist_deg(d["gt_joints"]), torso_twist_deg(d["joints"])
         print(f"{'':18s} torso twist, degrees: truth {truth_twist.min():+.0f} to {truth_twist.max():+.0f}, "
               f"track {track_twist.min():+.0f} to {track_twist.max():+.0f}")
+        second = lambda x: (x[2:] - 2 * x[1:-1] + x[:-2]) * 30 ** 2
+        a_track, a_truth = second(tracked), second(truth)
+        a_filtered = second(gaussian_smooth(truth, 1.5))
+        print(f"{'':18s} acceleration, m/s^2: error {np.linalg.norm(a_track - a_truth, axis=2).mean():.2f}, the truth's own "
+              f"{np.linalg.norm(a_truth, axis=2).mean():.2f}, the track's {np.linalg.norm(a_track, axis=2).mean():.2f}; "
+              f"the truth through the output filter: error {np.linalg.norm(a_filtered - a_truth, axis=2).mean():.2f}")
         sunk = {"truth": below_floor(d["gt_joints"]), "track": below_floor(d["joints"])}
         print(f"{'':18s} feet below frame 0's floor: " + ", ".join(
             f"{k} {(v > 0.02).sum()} frames beyond 0.02 m, deepest {max(v.max(), 0):.3f} m" for k, v in sunk.items()))

@@ -142,6 +142,8 @@ MotionErrors TrackingBenchmarkResult::mean(size_t m) const {
     e.pve += s.errors.pve / r.size();
     e.accel += s.errors.accel / r.size();
     e.accel_mm_per_frame2 += s.errors.accel_mm_per_frame2 / r.size();
+    e.truth_accel += s.errors.truth_accel / r.size();
+    e.tracked_accel += s.errors.tracked_accel / r.size();
     e.depth_error += s.errors.depth_error / r.size();
     e.image_plane_error += s.errors.image_plane_error / r.size();
     e.first_frame_mpjpe += s.errors.first_frame_mpjpe / r.size();
@@ -171,6 +173,7 @@ std::string TrackingBenchmarkResult::table() const {
     }
     s += fmt::format("(registration pose held for every frame: MPJPE {:.4f} m, PVE {:.4f} m; {} sequences)\n", init.mpjpe,
                      init.pve, sequences.size());
+    s += fmt::format("(the truth's own acceleration, the accel error of a track without any: {:.3f} m/s^2)\n", mean(0).truth_accel);
   }
   // What the divergence guard saw, where it saw anything.
   for (size_t m = 0; m < methods.size(); ++m) {
@@ -190,7 +193,8 @@ nlohmann::json TrackingBenchmarkResult::to_json() const {
   const auto errors_json = [](const MotionErrors& e) {
     return nlohmann::json{{"mpjpe", e.mpjpe}, {"pa_mpjpe", e.pa_mpjpe}, {"pve", e.pve}, {"accel", e.accel},
                           {"accel_mm_per_frame2", e.accel_mm_per_frame2}, {"depth_error", e.depth_error},
-                          {"image_plane_error", e.image_plane_error}, {"first_frame_mpjpe", e.first_frame_mpjpe}};
+                          {"image_plane_error", e.image_plane_error}, {"first_frame_mpjpe", e.first_frame_mpjpe},
+                          {"truth_accel", e.truth_accel}, {"tracked_accel", e.tracked_accel}};
   };
   for (size_t m = 0; m < methods.size(); ++m) {
     nlohmann::json j = errors_json(mean(m));
@@ -226,6 +230,8 @@ nlohmann::json TrackingBenchmarkResult::to_json() const {
                      {"pve", "m, pelvis aligned, body-model vertices"},
                      {"accel", "m/s^2 at the sequence fps (second differences of the 24 SMPL joints)"},
                      {"accel_mm_per_frame2", "mm/frame^2 (WHAM's unit)"},
+                     {"truth_accel", "m/s^2, the truth's own mean |acceleration|: the accel error of a track without any"},
+                     {"tracked_accel", "m/s^2, the track's own mean |acceleration|"},
                      {"depth_error", "m, mean |camera-depth component| of the root-relative joint error"},
                      {"image_plane_error", "m, mean image-plane component of the root-relative joint error"},
                      {"first_frame_mpjpe", "m, frame 0 (the registration, where tracking starts)"},
@@ -403,9 +409,9 @@ TrackingBenchmarkResult run_tracking_benchmark(const std::vector<TrackingSequenc
         guard_view(r, msr);
       }
       spdlog::info("bench tracking: {} / {}: MPJPE {:.4f} m (depth {:.4f}, image plane {:.4f}, frame 0 {:.4f}), PVE {:.4f} m, "
-                   "accel {:.3f} m/s^2 (initial MPJPE {:.4f}), {:.1f} s; landmarks {:.1f} px off (median frame), {} frames poorly fit, "
+                   "accel {:.3f} m/s^2 (the truth's own {:.2f}, the track's {:.2f}; initial MPJPE {:.4f}), {:.1f} s; landmarks {:.1f} px off (median frame), {} frames poorly fit, "
                    "{} restarts", seq.name, method, msr.errors.mpjpe, msr.errors.depth_error, msr.errors.image_plane_error,
-                   msr.errors.first_frame_mpjpe, msr.errors.pve, msr.errors.accel, initial.mpjpe, msr.seconds,
+                   msr.errors.first_frame_mpjpe, msr.errors.pve, msr.errors.accel, msr.errors.truth_accel, msr.errors.tracked_accel, initial.mpjpe, msr.seconds,
                    msr.landmark_fit * options.height, msr.frames_poorly_fit, msr.restarts);
       result.results[m].push_back(msr);
     }

@@ -39,8 +39,11 @@ MotionErrors motion_errors(const torch::Tensor& joints, const torch::Tensor& gt_
   }
   if (j.size(0) >= 3) {
     const auto accel = [](const torch::Tensor& x) { return x.slice(0, 2) - 2 * x.slice(0, 1, -1) + x.slice(0, 0, -2); };
-    const double per_frame2 = (accel(j - root) - accel(g - gt_root)).norm(2, -1).mean().item<double>();
+    const torch::Tensor a = accel(j - root), a_gt = accel(g - gt_root);
+    const double per_frame2 = (a - a_gt).norm(2, -1).mean().item<double>();
     e.accel = per_frame2 * fps * fps;
+    e.truth_accel = a_gt.norm(2, -1).mean().item<double>() * fps * fps;
+    e.tracked_accel = a.norm(2, -1).mean().item<double>() * fps * fps;
     e.accel_mm_per_frame2 = 1000 * per_frame2;
   }
   return e;

@@ -14,6 +14,11 @@ struct MotionErrors {
   double pve = 0;       // mean vertex error, pelvis aligned (0 without vertices)
   double accel = 0;     // mean |a_pred - a_gt| of root-relative joints over frames 1..T-2, m/s^2
   double accel_mm_per_frame2 = 0;  // the same in WHAM's unit, mm / frame^2
+  // The mean |a_gt| and |a_pred| themselves (m/s^2): a track without any acceleration (a still
+  // or steadily moving body) has an acceleration error of truth_accel, so accel is read against
+  // it; a tracked_accel well below truth_accel says the track is smoother than the motion.
+  double truth_accel = 0;
+  double tracked_accel = 0;
   // Where the joint error lies (filled when a camera rotation is given): the mean |depth|
   // component and the mean image-plane component of the root-relative joint error, in the
   // camera's axes; and frame 0's MPJPE (the registration's error, tracking starts there).

@@ -31,6 +31,12 @@ TEST(TrackingMetrics, RootRelativeProcrustesAndAcceleration) {
   EXPECT_NEAR(e.accel_mm_per_frame2, 1000 * 0.04 / (8 * 24), 1e-9);
   EXPECT_NEAR(e.accel, 0.04 / (8 * 24) * 900, 1e-9);
   EXPECT_NEAR(e.mpjpe, 0.01 / (10 * 24), 1e-12);
+  // A still track of that motion: its acceleration error is the truth's own acceleration.
+  const torch::Tensor still = gt.slice(0, 0, 1).expand_as(gt).contiguous();
+  e = motion_errors(still, gt, {}, {}, 30);
+  EXPECT_EQ(e.tracked_accel, 0.0);
+  EXPECT_GT(e.truth_accel, 1.0);
+  EXPECT_NEAR(e.accel, e.truth_accel, 1e-9);
   // A whole frame shifted (pelvis too) is no error: the metrics are root-relative, as WHAM's.
   torch::Tensor shifted = gt.clone();
   shifted[4].add_(0.01);
