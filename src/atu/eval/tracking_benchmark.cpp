@@ -173,7 +173,8 @@ std::string TrackingBenchmarkResult::table() const {
     }
     s += fmt::format("(registration pose held for every frame: MPJPE {:.4f} m, PVE {:.4f} m; {} sequences)\n", init.mpjpe,
                      init.pve, sequences.size());
-    s += fmt::format("(the truth's own acceleration, the accel error of a track without any: {:.3f} m/s^2)\n", mean(0).truth_accel);
+    s += fmt::format("(the truth's own acceleration, the accel error of a track without any: {:.3f} m/s^2)\n",
+                     mean(0).truth_accel);
   }
   // What the divergence guard saw, where it saw anything.
   for (size_t m = 0; m < methods.size(); ++m) {
@@ -409,10 +410,12 @@ TrackingBenchmarkResult run_tracking_benchmark(const std::vector<TrackingSequenc
         guard_view(r, msr);
       }
       spdlog::info("bench tracking: {} / {}: MPJPE {:.4f} m (depth {:.4f}, image plane {:.4f}, frame 0 {:.4f}), PVE {:.4f} m, "
-                   "accel {:.3f} m/s^2 (the truth's own {:.2f}, the track's {:.2f}; initial MPJPE {:.4f}), {:.1f} s; landmarks {:.1f} px off (median frame), {} frames poorly fit, "
-                   "{} restarts", seq.name, method, msr.errors.mpjpe, msr.errors.depth_error, msr.errors.image_plane_error,
-                   msr.errors.first_frame_mpjpe, msr.errors.pve, msr.errors.accel, msr.errors.truth_accel, msr.errors.tracked_accel, initial.mpjpe, msr.seconds,
-                   msr.landmark_fit * options.height, msr.frames_poorly_fit, msr.restarts);
+                   "accel {:.3f} m/s^2 (the truth's own {:.2f}, the track's {:.2f}; initial MPJPE {:.4f}), {:.1f} s; "
+                   "landmarks {:.1f} px off (median frame), {} frames poorly fit, {} restarts",
+                   seq.name, method, msr.errors.mpjpe, msr.errors.depth_error, msr.errors.image_plane_error,
+                   msr.errors.first_frame_mpjpe, msr.errors.pve, msr.errors.accel, msr.errors.truth_accel,
+                   msr.errors.tracked_accel, initial.mpjpe, msr.seconds, msr.landmark_fit * options.height,
+                   msr.frames_poorly_fit, msr.restarts);
       result.results[m].push_back(msr);
     }
   }
