@@ -5,6 +5,7 @@
 #include <cmath>
 #include <random>
 
+#include "atu/body/joint_names.h"
 #include "atu/body/pose_limits.h"
 #include "atu/body/rotation.h"
 #include "atu/core/error.h"
@@ -246,7 +247,10 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
   torch::Tensor floor_joints;  // (4) SMPL indices of the ankles and feet
   double floor_height = 0, body_height = 1;
   if (o.floor_weight > 0) {
-    const std::vector<int64_t> feet = {7, 8, 10, 11};
+    std::vector<int64_t> feet;
+    for (const char* name : {"left_ankle", "right_ankle", "left_foot", "right_foot"}) {
+      feet.push_back(body::smpl_joint_index(name));
+    }
     if (std::all_of(feet.begin(), feet.end(), [&](int64_t j) { return model.smpl_joints_valid()[j].item<bool>(); })) {
       torch::NoGradGuard no_grad;
       floor_joints = torch::tensor(feet, torch::kInt64);

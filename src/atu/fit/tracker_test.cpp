@@ -8,6 +8,7 @@
 
 #include "atu/body/body_model.h"
 #include "atu/body/default_body.h"
+#include "atu/body/joint_names.h"
 #include "atu/body/retarget.h"
 #include "atu/core/error.h"
 #include "atu/core/runtime.h"
@@ -203,7 +204,9 @@ TEST(Tracker, ShadingResolvesDepthThatTwoDimensionsLeaveOpen) {
 
 // The lowest of the feet's joints per frame (T), normalised units (+y up).
 torch::Tensor lowest_foot(const torch::Tensor& joints) {
-  return std::get<0>(joints.index_select(1, torch::tensor({7, 8, 10, 11}, torch::kInt64)).select(2, 1).min(1));
+  std::vector<int64_t> feet;
+  for (const char* name : {"left_ankle", "right_ankle", "left_foot", "right_foot"}) feet.push_back(body::smpl_joint_index(name));
+  return std::get<0>(joints.index_select(1, torch::tensor(feet, torch::kInt64)).select(2, 1).min(1));
 }
 
 TEST(Tracker, FloorTermKeepsTheFeetFromSinkingBelowFrameZerosFloor) {
