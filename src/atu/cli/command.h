@@ -5,8 +5,13 @@
 #include <CLI/CLI.hpp>
 
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
+
+namespace atu::body {
+class PosePrior;
+}
 
 namespace atu::fit {
 struct TrackerOptions;
@@ -45,6 +50,9 @@ void add_observation_options(CLI::App* sub, fit::ObservationOptions& options);
 // setup.sh installed for the model (body::installed_pose_prior), logged, else ""; a path
 // stays as it is.
 std::string resolve_prior_option(const std::string& option, const std::string& model_spec);
+
+// The prior resolve_prior_option names, loaded; null when it names none.
+std::unique_ptr<body::PosePrior> load_prior_option(const std::string& option, const std::string& model_spec);
 
 // Prints JSON to stdout, or writes it atomically when path is not empty.
 void emit_json(const std::string& text, const std::string& path);

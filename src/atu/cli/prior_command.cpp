@@ -55,6 +55,12 @@ std::string resolve_prior_option(const std::string& option, const std::string& m
   return installed.string();
 }
 
+std::unique_ptr<body::PosePrior> load_prior_option(const std::string& option, const std::string& model_spec) {
+  const std::string path = resolve_prior_option(option, model_spec);
+  if (path.empty()) return nullptr;
+  return std::make_unique<body::PosePrior>(body::load_pose_prior(path));
+}
+
 void add_prior_commands(CLI::App& app, Commands& commands) {
   CLI::App* prior = app.add_subcommand("prior", "The open pose prior (a VPoser-style VAE): train, evaluate");
   prior->require_subcommand(1);

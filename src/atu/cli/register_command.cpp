@@ -30,9 +30,7 @@ void add_register_command(CLI::App& app, Commands& commands) {
   commands.push_back({sub, [o] {
     const pipeline::InputMesh input = pipeline::load_input_mesh(o->mesh, geometry::parse_up_axis(o->up));
     const body::BodyModel model(body::load_body_model(o->model));
-    const std::string prior_path = resolve_prior_option(o->prior, o->model);
-    std::unique_ptr<body::PosePrior> prior;
-    if (!prior_path.empty()) prior = std::make_unique<body::PosePrior>(body::load_pose_prior(prior_path));
+    const std::unique_ptr<body::PosePrior> prior = load_prior_option(o->prior, o->model);
     vision::BlazePoseOptions pose_options;
     pose_options.model = o->landmark_model;
     vision::BlazePose pose(pose_options);

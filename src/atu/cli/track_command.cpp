@@ -62,6 +62,10 @@ void add_tracker_options(CLI::App* sub, fit::TrackerOptions& t) {
 }
 
 void add_observation_options(CLI::App* sub, fit::ObservationOptions& o) {
+  sub->add_option("--silhouette-scale", o.silhouette_scale,
+                  "Size of the silhouettes and of the shading term's render, as a fraction of the working size")
+      ->check(CLI::Range(0.05, 1.0))
+      ->capture_default_str();
   sub->add_flag("--mirror-repair,!--no-mirror-repair", o.repair_mirrored,
                 "Relabel the frames (or body halves) BlazePose reads mirrored, left for right, where its torso's heading "
                 "jumps by ~160 degrees and back (on unless --no-mirror-repair)");
@@ -102,9 +106,7 @@ void add_track_commands(CLI::App& app, Commands& commands) {
     const pipeline::InputMesh input = pipeline::load_input_mesh(o->mesh, geometry::parse_up_axis(o->up));
     const body::BodyModel model(body::load_body_model(o->model));
     const pipeline::LoadedRegistration registration = pipeline::load_registration(o->registration, model);
-    const std::string prior_path = resolve_prior_option(o->prior, o->model);
-    std::unique_ptr<body::PosePrior> prior;
-    if (!prior_path.empty()) prior = std::make_unique<body::PosePrior>(body::load_pose_prior(prior_path));
+    const std::unique_ptr<body::PosePrior> prior = load_prior_option(o->prior, o->model);
     if (!o->camera.empty()) o->stage.camera = pipeline::read_view(o->camera).camera;
     const io::Video video = io::read_video(o->video, o->max_frames);
     spdlog::info("video: {} frames at {} fps, {}x{}", video.frames.size(), video.fps, video.frames[0].width, video.frames[0].height);

@@ -191,6 +191,12 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
   if (offsets.defined() && o.arap_weight > 0) arap = std::make_unique<ArapEnergy>(mesh_vertices, mesh_faces);
   const torch::Tensor landmark_valid = model.blazepose_valid().to(torch::kFloat32).view({1, 33});
 
+  // Frame 0's body, the registration, which the setup below measures the observations against.
+  const Deformer::State frame0 = [&] {
+    torch::NoGradGuard no_grad;
+    return deform(torch::zeros({1}, torch::kInt64), false);
+  }();
+
   // Landmark calibration on frame 0, the conditioning render of the registered mesh: BlazePose
   // puts some points (the hips most, ~2% of the image height) elsewhere than the model's
   // landmark map does, and left alone that bias pulls every frame's body off in depth. The
@@ -198,8 +204,7 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
   torch::Tensor observed_landmarks = obs.landmarks.clone();
   if (o.calibrate_landmarks) {
     torch::NoGradGuard no_grad;
-    const Deformer::State s0 = deform(torch::zeros({1}, torch::kInt64), false);
-    const torch::Tensor px = render::project_vertices(s0.points.blazepose, {obs.camera}).pixels[0];  // (33,2)
+    const torch::Tensor px = render::project_vertices(frame0.points.blazepose, {obs.camera}).pixels[0];  // (33,2)
     const torch::Tensor seen = (obs.landmarks[0].select(1, 2) > 0).to(torch::kFloat32) * landmark_valid[0];     // (33)
     const torch::Tensor bias = (obs.landmarks[0].slice(1, 0, 2) - px) * seen.unsqueeze(1);
     observed_landmarks.slice(2, 0, 2).sub_(bias.unsqueeze(0));
@@ -214,8 +219,7 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
   const torch::Tensor cam_rotation = render::cam_from_world_rotations({obs.camera}, 1, torch::kFloat32)[0];  // (3,3)
   if (o.world_weight > 0 && obs.world_landmarks.defined()) {
     torch::NoGradGuard no_grad;
-    const Deformer::State s0 = deform(torch::zeros({1}, torch::kInt64), false);
-    const torch::Tensor model0 = torch::matmul(s0.points.blazepose[0], cam_rotation.t());
+    const torch::Tensor model0 = torch::matmul(frame0.points.blazepose[0], cam_rotation.t());
     const WorldLandmarkTargets targets = make_world_landmark_targets(
         obs.world_landmarks, obs.landmarks.select(2, 2) * landmark_valid, model0, kPoseHoldBodyHeights);
     if (!targets.points.defined()) {
@@ -254,7 +258,7 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
     if (std::all_of(feet.begin(), feet.end(), [&](int64_t j) { return model.smpl_joints_valid()[j].item<bool>(); })) {
       torch::NoGradGuard no_grad;
       floor_joints = torch::tensor(feet, torch::kInt64);
-      const torch::Tensor y0 = deform(torch::zeros({1}, torch::kInt64), false).points.smpl[0].select(1, 1);  // (24)
+      const torch::Tensor y0 = frame0.points.smpl[0].select(1, 1);  // (24)
       floor_height = y0.index_select(0, floor_joints).min().item<double>();
       body_height = std::max(1e-6, y0.max().item<double>() - floor_height);
       spdlog::info("tracking: floor at frame 0's feet (y {:.3f}); the feet's joints may sink {:.3f} below it", floor_height,
