@@ -564,6 +564,9 @@ TEST(Cli, TrackRefusesBadArgumentsByName) {
   r = run_atu("bench tracking --sequences " + (dir / "file.txt").string(), dir);
   EXPECT_NE(r.status, 0);
   EXPECT_NE(last_line(r.err).find("not JSON"), std::string::npos) << r.err;
+  r = run_atu("track --mesh " + mesh + " --video v.mp4 --registration reg -o out --silhouette-scale 2", dir);
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.err.find("--silhouette-scale"), std::string::npos) << r.err;
 }
 
 TEST(Cli, BenchTrackingRunsATinySequenceAndSavesItsTracks) {
