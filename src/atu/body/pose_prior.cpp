@@ -4,6 +4,7 @@
 #include <cctype>
 #include <cmath>
 #include <cstring>
+#include <sstream>
 
 #include "atu/body/joint_names.h"
 #include "atu/body/retarget.h"
@@ -166,7 +167,7 @@ void save_pose_prior(const std::filesystem::path& path, const PosePrior& prior) 
 
 std::filesystem::path installed_pose_prior(const std::string& model_spec) {
   if (model_spec != "default") return {};
-  const std::filesystem::path path = data_dir() / "models" / "pose-prior-default-v1.npz";
+  const std::filesystem::path path = data_dir() / "models" / "pose-prior-default-v2.npz";
   return std::filesystem::exists(path) ? path : std::filesystem::path();
 }
 
@@ -233,6 +234,68 @@ torch::Tensor mirror_poses(const torch::Tensor& poses, const std::vector<int>& m
   return poses.index_select(1, index) * torch::tensor({1.0f, -1.0f, -1.0f}, poses.options());
 }
 
+std::pair<int, int> window_frames(const ClipWindow& window, double fps) {
+  // Frame i is in the window when start <= i / fps < end; the epsilon keeps a boundary
+  // that is a whole frame (1.0 s at 30 fps) from rounding either way.
+  const auto first_at_or_after = [fps](double t) { return static_cast<int>(std::ceil(t * fps - 1e-6)); };
+  return {first_at_or_after(window.start_s), first_at_or_after(window.end_s)};
+}
+
+std::string format_clip_windows(const std::vector<ClipWindow>& windows) {
+  std::string text;
+  for (const ClipWindow& w : windows) text += fmt::format("{}\t{:.4f}\t{:.4f}\n", w.clip, w.start_s, w.end_s);
+  return text;
+}
+
+std::vector<ClipWindow> parse_clip_windows(const std::string& text) {
+  std::vector<ClipWindow> windows;
+  std::stringstream lines(text);
+  std::string line;
+  while (std::getline(lines, line)) {
+    std::stringstream fields(line);
+    ClipWindow w;
+    if (std::getline(fields, w.clip, '\t') && fields >> w.start_s >> w.end_s) windows.push_back(w);
+  }
+  return windows;
+}
+
+std::map<std::string, int> training_frames_of(const PosePrior& prior) {
+  std::map<std::string, int> trained;
+  const auto it = prior.metadata.find("training_frames");
+  if (it == prior.metadata.end()) return trained;
+  std::stringstream lines(it->second);
+  std::string line;
+  while (std::getline(lines, line)) {
+    const size_t tab = line.find('\t');
+    if (tab != std::string::npos) trained[line.substr(0, tab)] = std::stoi(line.substr(tab + 1));
+  }
+  return trained;
+}
+
+int frames_trained_in(const PosePrior& prior, const ClipWindow& window) {
+  const auto fps_entry = prior.metadata.find("fps");
+  if (!prior.metadata.count("training_frames") || fps_entry == prior.metadata.end()) return -1;
+  const double fps = std::stod(fps_entry->second);
+  const std::map<std::string, int> training = training_frames_of(prior);
+  const auto clip = training.find(window.clip);
+  const int trained = clip == training.end() ? 0 : clip->second;  // frames [0, trained) of the clip
+  std::vector<ClipWindow> excluded;
+  if (const auto it = prior.metadata.find("excluded_windows"); it != prior.metadata.end()) {
+    excluded = parse_clip_windows(it->second);
+  }
+  const auto [first, last] = window_frames(window, fps);
+  int count = 0;
+  for (int i = std::max(first, 0); i < std::min(last, trained); ++i) {
+    bool kept_out = false;
+    for (const ClipWindow& e : excluded) {
+      const auto [a, b] = window_frames(e, fps);
+      kept_out = kept_out || (e.clip == window.clip && i >= a && i < b);
+    }
+    count += kept_out ? 0 : 1;
+  }
+  return count;
+}
+
 PoseDataset make_pose_dataset(const BodyModelData& model, const std::vector<std::filesystem::path>& bvh_files,
                               const PoseDatasetOptions& options) {
   if (bvh_files.empty()) fail(ErrorCode::kBadValue, kStage, "", "no mocap clips given");
@@ -254,7 +317,18 @@ PoseDataset make_pose_dataset(const BodyModelData& model, const std::vector<std:
     } else {
       clip.training_frames = static_cast<int>(std::floor(clip.frames * (1.0 - options.heldout_fraction)));
     }
-    training.push_back(pose.slice(0, 0, clip.training_frames));
+    // Frame by frame: kept for training unless an excluded window covers it.
+    std::vector<uint8_t> keep(clip.training_frames, 1);
+    for (const ClipWindow& w : options.excluded) {
+      if (w.clip != clip.name) continue;
+      const auto [first, last] = window_frames(w, options.fps);
+      for (int i = std::max(first, 0); i < std::min(last, clip.training_frames); ++i) keep[i] = 0;
+    }
+    std::vector<int64_t> kept, dropped;
+    for (int i = 0; i < clip.training_frames; ++i) (keep[i] ? kept : dropped).push_back(i);
+    clip.excluded_frames = static_cast<int>(dropped.size());
+    training.push_back(pose.index_select(0, torch::tensor(kept, torch::kInt64)));
+    heldout.push_back(pose.index_select(0, torch::tensor(dropped, torch::kInt64)));
     heldout.push_back(pose.slice(0, clip.training_frames));
     data.clips.push_back(clip);
   }

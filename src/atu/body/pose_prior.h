@@ -66,8 +66,9 @@ class PosePrior {
 
 // Atomic, deterministic.
 void save_pose_prior(const std::filesystem::path& path, const PosePrior& prior);
-// The prior setup.sh trains for the built-in default body (`atu prior train` on Debian's
-// clips, the defaults): data_dir()/models/pose-prior-default-v1.npz. The commands that fit a
+// The prior setup.sh trains for the built-in default body (`atu prior train --hold-out
+// benchmark` on Debian's clips): data_dir()/models/pose-prior-default-v2.npz (v1 trained on
+// the tracking benchmark's windows too). The commands that fit a
 // body use it when no --prior is given; empty when model_spec is not "default" or the file
 // is absent.
 std::filesystem::path installed_pose_prior(const std::string& model_spec);
@@ -76,12 +77,33 @@ std::filesystem::path installed_pose_prior(const std::string& model_spec);
 // unless `joint_names` says otherwise. Throws atu::Error naming the file and the key.
 PosePrior load_pose_prior(const std::filesystem::path& path, const std::vector<std::string>* joint_names = nullptr);
 
+// A stretch of a clip kept out of a prior's training: a benchmark's test motion, so the
+// prior regularising a track has not seen the motion it is scored on.
+struct ClipWindow {
+  std::string clip;  // file name of the BVH ("01_01.bvh")
+  double start_s = 0, end_s = 0;
+};
+// The frames of a clip sampled at fps (frame i at i / fps) that lie in [start_s, end_s):
+// [first, last).
+std::pair<int, int> window_frames(const ClipWindow& window, double fps);
+// As stored in a prior's metadata ("excluded_windows"): one "clip\tstart\tend" line each.
+std::string format_clip_windows(const std::vector<ClipWindow>& windows);
+std::vector<ClipWindow> parse_clip_windows(const std::string& text);
+// The "training_frames" metadata: clip file name -> frames [0, n) the prior trained on
+// (less its excluded windows); empty when the prior does not record it.
+std::map<std::string, int> training_frames_of(const PosePrior& prior);
+// How many frames of `window` the prior trained on, from its metadata (training_frames, fps,
+// excluded_windows as `atu prior train` writes them); -1 when the prior does not record
+// its training data (a converted VPoser, whose AMASS data includes CMU's clips).
+int frames_trained_in(const PosePrior& prior, const ClipWindow& window);
+
 // Training data: retargeted mocap poses of one model, split in time per clip.
 struct PoseDataset {
   struct Clip {
     std::string name;           // file name of the BVH
     int frames = 0;
     int training_frames = 0;    // the first ones; the rest are held out
+    int excluded_frames = 0;    // of the first ones, in PoseDatasetOptions::excluded: held out too
   };
   std::vector<std::string> joint_names;  // (K)
   std::vector<Clip> clips;
@@ -96,6 +118,8 @@ struct PoseDatasetOptions {
   // Clips listed here (by file name) were used in training by a prior being evaluated: only
   // their held-out tail is used; other clips are held out entirely.
   const std::map<std::string, int>* training_frames_of = nullptr;
+  // Windows kept out of training (they join the held-out poses).
+  std::vector<ClipWindow> excluded;
 };
 
 PoseDataset make_pose_dataset(const BodyModelData& model, const std::vector<std::filesystem::path>& bvh_files,

@@ -61,6 +61,44 @@ TEST(PosePrior, SmallTrainingRunReconstructsHeldOutPosesAndSeparatesRealFromRand
   EXPECT_TRUE(torch::allclose(prior.encode(probe).first, again.encode(probe).first, 1e-4, 1e-4));
 }
 
+TEST(PosePrior, WindowsKeptOutOfTrainingAreHeldOutAndRecorded) {
+  // Frame i is at i / fps: [1 s, 6 s) at 30 fps is frames 30..179, whole-frame edges exact.
+  EXPECT_EQ(window_frames({"a.bvh", 1.0, 6.0}, 30.0), (std::pair<int, int>{30, 180}));
+  EXPECT_EQ(window_frames({"a.bvh", 0.99, 1.01}, 30.0), (std::pair<int, int>{30, 31}));
+  const std::vector<ClipWindow> windows = {{"01_01.bvh", 1.0, 6.0}, {"x y.bvh", 0.5, 2.25}};
+  const std::vector<ClipWindow> back = parse_clip_windows(format_clip_windows(windows));
+  ASSERT_EQ(back.size(), 2u);
+  EXPECT_EQ(back[1].clip, "x y.bvh");
+  EXPECT_DOUBLE_EQ(back[1].end_s, 2.25);
+
+  // What a prior saw of a window, from its metadata: 100 frames of a.bvh, [1, 2) s kept out.
+  PosePrior prior({"a"}, 8, 4);
+  EXPECT_EQ(frames_trained_in(prior, {"a.bvh", 0, 1}), -1);  // no record (a converted VPoser)
+  prior.metadata["training_frames"] = "a.bvh\t100\nb.bvh\t10\n";
+  prior.metadata["fps"] = "30";
+  EXPECT_EQ(frames_trained_in(prior, {"a.bvh", 0.0, 5.0}), 100);
+  EXPECT_EQ(frames_trained_in(prior, {"c.bvh", 0.0, 5.0}), 0);  // a clip it never read
+  prior.metadata["excluded_windows"] = format_clip_windows({{"a.bvh", 1.0, 2.0}});
+  EXPECT_EQ(frames_trained_in(prior, {"a.bvh", 0.0, 5.0}), 70);
+  EXPECT_EQ(frames_trained_in(prior, {"a.bvh", 1.0, 2.0}), 0);
+  EXPECT_EQ(training_frames_of(prior).at("b.bvh"), 10);
+
+  const fs::path clip = atu::testing::assimp_models_dir() / "BVH" / "01_01.bvh";
+  if (!fs::exists(clip)) GTEST_SKIP() << "assimp-testmodels BVH clips not installed";
+  PoseDatasetOptions options;
+  options.mirror = false;
+  const PoseDataset all = make_pose_dataset(default_body(), {clip}, options);
+  options.excluded = {{"01_01.bvh", 1.0, 6.0}, {"other.bvh", 0.0, 9.0}};
+  const PoseDataset held = make_pose_dataset(default_body(), {clip}, options);
+  EXPECT_EQ(held.clips[0].excluded_frames, 150);
+  EXPECT_EQ(held.training.size(0), all.training.size(0) - 150);
+  EXPECT_EQ(held.heldout.size(0), all.heldout.size(0) + 150);
+  // Frames before the window are kept in order, then the training resumes after it.
+  EXPECT_TRUE(torch::equal(held.training.slice(0, 0, 30), all.training.slice(0, 0, 30)));
+  EXPECT_TRUE(torch::equal(held.training[30], all.training[180]));
+  EXPECT_TRUE(torch::equal(held.heldout[0], all.training[30]));
+}
+
 TEST(PosePrior, SaveLoadRoundTripKeepsTheNetwork) {
   const auto dir = atu::testing::fresh_temp_dir("prior_io");
   std::vector<std::string> names = {"a", "b", "c"};
@@ -180,8 +218,8 @@ TEST(PosePrior, InstalledPriorIsFoundForTheDefaultBodyOnly) {
   ::setenv("ATU_DATA_DIR", dir.c_str(), 1);
   EXPECT_TRUE(installed_pose_prior("default").empty());  // setup.sh has not trained it
   std::filesystem::create_directories(dir / "models");
-  save_pose_prior(dir / "models" / "pose-prior-default-v1.npz", PosePrior({"a"}, 8, 4));
-  EXPECT_EQ(installed_pose_prior("default"), dir / "models" / "pose-prior-default-v1.npz");
+  save_pose_prior(dir / "models" / "pose-prior-default-v2.npz", PosePrior({"a"}, 8, 4));
+  EXPECT_EQ(installed_pose_prior("default"), dir / "models" / "pose-prior-default-v2.npz");
   EXPECT_TRUE(installed_pose_prior("makehuman").empty());  // its joints differ
   EXPECT_TRUE(installed_pose_prior("smpl:/x/SMPL_NEUTRAL.npz").empty());
   if (before) ::setenv("ATU_DATA_DIR", saved.c_str(), 1);

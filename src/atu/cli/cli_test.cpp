@@ -590,6 +590,21 @@ TEST(Cli, BenchTrackingRunsATinySequenceAndSavesItsTracks) {
   ASSERT_EQ(r.status, 0) << r.err;
   const nlohmann::json j = nlohmann::json::parse(read_file(dir / "b.json", "test"));
   EXPECT_EQ(j["priors"]["default"], prior);
+  // That prior trained on the sequence's 5 s (frames 30..179 of the clip's first 80%): said.
+  EXPECT_EQ(j["sequences"][0]["prior_frames_seen"], 150);
+  EXPECT_NE(r.err.find("trained on 150 of the frames"), std::string::npos) << r.err;
+  // One trained with the sequences held out has seen none of them.
+  const CommandResult held = run_atu("prior train --bvh " + (testing::assimp_models_dir() / "BVH" / "01_01.bvh").string() +
+                                         " --hold-out " + (dir / "seq.json").string() + " --steps 5 --neurons 32 -o " +
+                                         (dir / "held.npz").string() + " --json " + (dir / "held.json").string(), dir);
+  ASSERT_EQ(held.status, 0) << held.err;
+  const nlohmann::json held_json = nlohmann::json::parse(read_file(dir / "held.json", "test"));
+  EXPECT_EQ(held_json["clips"][0]["excluded_frames"], 150);
+  // The file records the windows: its evaluation holds them out as its training did.
+  const CommandResult held_eval = run_atu("prior eval " + (dir / "held.npz").string() + " --bvh " +
+                                              (testing::assimp_models_dir() / "BVH" / "01_01.bvh").string(), dir);
+  ASSERT_EQ(held_eval.status, 0) << held_eval.err;
+  EXPECT_EQ(nlohmann::json::parse(held_eval.out)["frames"], held_json["heldout"]["frames"]);
   for (const char* method : {"atu", "no_shading"}) {
     const nlohmann::json& m = j["methods"][method];
     EXPECT_TRUE(std::isfinite(m["mpjpe"].get<double>())) << method;

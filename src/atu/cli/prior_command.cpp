@@ -7,6 +7,7 @@
 #include "atu/cli/command.h"
 #include "atu/core/error.h"
 #include "atu/core/log.h"
+#include "atu/eval/tracking_benchmark.h"
 #include "atu/io/bvh.h"
 
 namespace atu::cli {
@@ -66,7 +67,7 @@ void add_prior_commands(CLI::App& app, Commands& commands) {
   prior->require_subcommand(1);
 
   struct TrainCli {
-    std::string model = "default", output, json;
+    std::string model = "default", output, json, hold_out;
     std::vector<std::string> bvh;
     double fps = 30.0;
     body::PriorTrainingOptions training;
@@ -76,6 +77,9 @@ void add_prior_commands(CLI::App& app, Commands& commands) {
       "train", "Train the prior on BVH mocap retargeted to a body model; prints the data used and the held-out evaluation");
   train->add_option("--model", t->model, "Body model spec")->capture_default_str();
   train->add_option("--bvh", t->bvh, "BVH clips (default: Debian's assimp-testmodels 01_01, 01_03, Boxing_Toes)");
+  train->add_option("--hold-out", t->hold_out,
+                    "Keep the tracking benchmark's test windows out of training: 'benchmark' (the built-in "
+                    "definition) or a --sequences file of `atu bench tracking`");
   train->add_option("--fps", t->fps, "Rate the clips are sampled at")->capture_default_str();
   train->add_option("--steps", t->training.steps, "Optimiser steps")->check(CLI::Range(1, 1000000))->capture_default_str();
   train->add_option("--batch", t->training.batch, "Poses per step")->check(CLI::Range(2, 65536))->capture_default_str();
@@ -89,14 +93,23 @@ void add_prior_commands(CLI::App& app, Commands& commands) {
     if (clips.empty()) clips = default_clips();
     body::PoseDatasetOptions data_options;
     data_options.fps = t->fps;
+    if (!t->hold_out.empty()) {
+      data_options.excluded =
+          eval::sequence_windows(eval::load_tracking_sequences(t->hold_out == "benchmark" ? "" : t->hold_out));
+      for (const body::ClipWindow& w : data_options.excluded) {
+        spdlog::info("data: {} from {:.2f} to {:.2f} s held out (a benchmark sequence)", w.clip, w.start_s, w.end_s);
+      }
+    }
     const body::PoseDataset data = body::make_pose_dataset(model, clips, data_options);
     nlohmann::json clip_json = nlohmann::json::array();
     std::string training_frames;
     for (size_t i = 0; i < data.clips.size(); ++i) {
       const auto& c = data.clips[i];
-      spdlog::info("data: {} ({}): {} frames at {} fps, first {} for training, last {} held out", c.name,
-                   clips[i].string(), c.frames, t->fps, c.training_frames, c.frames - c.training_frames);
-      clip_json.push_back({{"name", c.name}, {"path", clips[i].string()}, {"frames", c.frames}, {"training_frames", c.training_frames}});
+      spdlog::info("data: {} ({}): {} frames at {} fps, first {} for training ({} of them in held-out windows), last {} held out",
+                   c.name, clips[i].string(), c.frames, t->fps, c.training_frames, c.excluded_frames,
+                   c.frames - c.training_frames);
+      clip_json.push_back({{"name", c.name}, {"path", clips[i].string()}, {"frames", c.frames},
+                           {"training_frames", c.training_frames}, {"excluded_frames", c.excluded_frames}});
       training_frames += c.name + "\t" + std::to_string(c.training_frames) + "\n";
     }
     spdlog::info("data: {} training poses (with mirrored copies), {} held out, {} joints of {}; seed {}",
@@ -109,6 +122,7 @@ void add_prior_commands(CLI::App& app, Commands& commands) {
     p.metadata["model"] = model.name;
     p.metadata["training_frames"] = training_frames;
     p.metadata["fps"] = std::to_string(t->fps);
+    if (!data_options.excluded.empty()) p.metadata["excluded_windows"] = body::format_clip_windows(data_options.excluded);
     p.metadata["seed"] = std::to_string(t->training.seed);
     p.metadata["steps"] = std::to_string(t->training.steps);
     p.metadata["heldout_error_deg"] = fmt::format("{:.3f}", heldout.reconstruction_error_deg);
@@ -137,21 +151,15 @@ void add_prior_commands(CLI::App& app, Commands& commands) {
   commands.push_back({eval, [e] {
     const body::PosePrior p = body::load_pose_prior(e->prior);
     const body::BodyModelData model = body::load_body_model(e->model);
-    std::map<std::string, int> trained;
-    if (p.metadata.count("training_frames")) {
-      std::stringstream ss(p.metadata.at("training_frames"));
-      std::string line;
-      while (std::getline(ss, line)) {
-        const size_t tab = line.find('\t');
-        if (tab != std::string::npos) trained[line.substr(0, tab)] = std::stoi(line.substr(tab + 1));
-      }
-    }
+    const std::map<std::string, int> trained = body::training_frames_of(p);
     std::vector<std::filesystem::path> clips(e->bvh.begin(), e->bvh.end());
     if (clips.empty()) clips = default_clips();
     body::PoseDatasetOptions options;
     if (p.metadata.count("fps")) options.fps = std::stod(p.metadata.at("fps"));
     options.mirror = false;
     options.training_frames_of = &trained;
+    // The windows training kept out are held out here too.
+    if (p.metadata.count("excluded_windows")) options.excluded = body::parse_clip_windows(p.metadata.at("excluded_windows"));
     const body::PoseDataset data = body::make_pose_dataset(model, clips, options);
     if (data.joint_names != p.joint_names()) {
       // A prior for another joint set (VPoser covers SMPL's 21 body joints, not the hands).

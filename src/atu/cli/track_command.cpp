@@ -134,7 +134,7 @@ void add_track_commands(CLI::App& app, Commands& commands) {
   CLI::App* tr = bench->add_subcommand(
       "tracking", "The paper's tracking benchmark: reference videos of body models with varied shapes performing CMU "
                   "clips, tracked from their rest mesh; MPJPE, PA-MPJPE, PVE, acceleration error and seconds per method");
-  tr->add_option("--sequences", b->sequences, "Sequence definition JSON (default: the built-in version 1 set)");
+  tr->add_option("--sequences", b->sequences, "Sequence definition JSON (default: the built-in version 2 set)");
   tr->add_flag("--print-sequences", b->print_sequences, "Print the built-in sequence definition and exit");
   tr->add_option("--methods", b->bench.methods, "atu, per_frame, per_frame_smoothed, no_temporal (no first or second differences), no_acceleration, no_bending, no_pose_prior, "
                  "no_world, no_world_angles, no_shading, no_filter, no_twist, no_warmup, opt_parameters")->capture_default_str();
@@ -156,10 +156,7 @@ void add_track_commands(CLI::App& app, Commands& commands) {
       std::printf("%s\n", eval::default_tracking_sequences_json().c_str());
       return;
     }
-    const std::string text = b->sequences.empty() ? eval::default_tracking_sequences_json()
-                                                  : read_file(b->sequences, "bench tracking");
-    const std::vector<eval::TrackingSequence> sequences =
-        eval::parse_tracking_sequences(text, b->sequences.empty() ? "built-in" : b->sequences);
+    const std::vector<eval::TrackingSequence> sequences = eval::load_tracking_sequences(b->sequences);
     if (b->bench.shared_dir.empty()) {
       const char* env = std::getenv("ATU_SHARED_DATA");
       b->bench.shared_dir = env ? env : "../shared/data";

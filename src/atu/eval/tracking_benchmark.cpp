@@ -11,6 +11,7 @@
 #include "atu/body/body_motion.h"
 #include "atu/body/model_spec.h"
 #include "atu/body/retarget.h"
+#include "atu/core/atomic_file.h"
 #include "atu/core/error.h"
 #include "atu/core/log.h"
 #include "atu/core/timer.h"
@@ -29,10 +30,12 @@ namespace {
 
 constexpr const char* kStage = "bench tracking";
 
-// Version 1 of the benchmark: six 5-s sequences over the four CMU clips a fresh machine and
+// The benchmark's definition: six 5-s sequences over the four CMU clips a fresh machine and
 // CI have (Debian's assimp-testmodels, ../shared/data/mocap), two body models, seeded shapes.
+// Version 2 keeps version 1's sequences and asks that no prior has trained on the frames a
+// sequence shows (`atu prior train --hold-out benchmark`); the run reports what each prior saw.
 constexpr const char* kDefaultSequences = R"({
-  "version": 1,
+  "version": 2,
   "sequences": [
     {"name": "walk_default",     "model": "default",   "clip": "debian:01_01.bvh",      "start_s": 1.0, "shape_seed": 0},
     {"name": "jump_default",     "model": "default",   "clip": "debian:01_03.bvh",      "start_s": 2.0, "shape_seed": 11},
@@ -64,6 +67,21 @@ std::filesystem::path clip_path(const std::string& clip, const std::filesystem::
 }  // namespace
 
 std::string default_tracking_sequences_json() { return kDefaultSequences; }
+
+std::vector<TrackingSequence> load_tracking_sequences(const std::filesystem::path& file) {
+  if (file.empty()) return parse_tracking_sequences(kDefaultSequences, "built-in");
+  return parse_tracking_sequences(read_file(file, kStage), file.string());
+}
+
+std::vector<body::ClipWindow> sequence_windows(const std::vector<TrackingSequence>& sequences) {
+  std::vector<body::ClipWindow> windows;
+  for (const TrackingSequence& s : sequences) {
+    // The file name the prior's data records, without the "debian:" or "shared:" root.
+    const std::filesystem::path clip = clip_path(s.clip, "", "");
+    windows.push_back({clip.filename().string(), s.start_s, s.start_s + s.duration_s});
+  }
+  return windows;
+}
 
 std::vector<TrackingSequence> parse_tracking_sequences(const std::string& text, const std::string& source) {
   nlohmann::json j;
@@ -223,7 +241,8 @@ nlohmann::json TrackingBenchmarkResult::to_json() const {
                    {"registration_seconds", s < registration_seconds.size() ? registration_seconds[s] : 0.0},
                    {"observation_seconds", s < observation_seconds.size() ? observation_seconds[s] : 0.0},
                    {"frames_without_person", s < frames_without_person.size() ? frames_without_person[s] : 0},
-                   {"frames_mirrored", s < frames_mirrored.size() ? frames_mirrored[s] : 0}});
+                   {"frames_mirrored", s < frames_mirrored.size() ? frames_mirrored[s] : 0},
+                   {"prior_frames_seen", s < prior_frames_seen.size() ? prior_frames_seen[s] : 0}});
   }
   return {{"methods", methods_json},
           {"units", {{"mpjpe", "m, pelvis aligned, no Procrustes"},
@@ -240,7 +259,9 @@ nlohmann::json TrackingBenchmarkResult::to_json() const {
                      {"landmark_fit", "image heights, the median frame's median distance of the observed landmarks from the "
                                       "tracked body's (the divergence guard's measure)"},
                      {"frames_poorly_fit", "frames whose landmark distance exceeds the guard's threshold"},
-                     {"restarts", "warm-ups the divergence guard started again"}}},
+                     {"restarts", "warm-ups the divergence guard started again"},
+                     {"prior_frames_seen", "frames of the sequence its prior trained on (-1: the prior does not say; "
+                                           "version 2 asks for 0)"}}},
           {"sequences", seq}};
 }
 
@@ -307,6 +328,19 @@ TrackingBenchmarkResult run_tracking_benchmark(const std::vector<TrackingSequenc
     }
     const std::filesystem::path clip = clip_path(seq.clip, options.debian_models_dir, options.shared_dir);
     if (!std::filesystem::exists(clip)) fail(ErrorCode::kNotFound, kStage, clip.string(), "sequence {}: clip not found", seq.name);
+  }
+  // A prior that trained on a sequence's frames regularises the track towards the answer.
+  for (size_t s = 0; s < sequences.size(); ++s) {
+    const body::PosePrior* prior = options.prior_for(sequences[s].model);
+    const int seen = prior ? body::frames_trained_in(*prior, sequence_windows({sequences[s]})[0]) : 0;
+    result.prior_frames_seen.push_back(seen);
+    if (seen > 0) {
+      spdlog::warn("bench tracking: {}: its prior trained on {} of the frames it shows, so its numbers are not those of "
+                   "unseen motion (train one with `atu prior train --hold-out benchmark`)", sequences[s].name, seen);
+    } else if (seen < 0) {
+      spdlog::warn("bench tracking: {}: its prior does not record its training data (a converted VPoser's AMASS holds "
+                   "CMU's clips), so it may have seen this motion", sequences[s].name);
+    }
   }
   for (const auto& [model_name, prior] : options.priors) {  // a misspelt model would silently get none
     const bool used = model_name.empty() || std::any_of(sequences.begin(), sequences.end(), [&](const TrackingSequence& s) {

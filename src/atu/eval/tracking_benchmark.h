@@ -43,6 +43,10 @@ struct TrackingSequence {
 // The versioned definition (in tracking_benchmark.cpp), as JSON.
 std::string default_tracking_sequences_json();
 std::vector<TrackingSequence> parse_tracking_sequences(const std::string& json_text, const std::string& source);
+// A --sequences file, or the built-in definition when `file` is empty.
+std::vector<TrackingSequence> load_tracking_sequences(const std::filesystem::path& file);
+// The stretch of its clip each sequence shows, for priors that must not train on it.
+std::vector<body::ClipWindow> sequence_windows(const std::vector<TrackingSequence>& sequences);
 
 struct TrackingBenchmarkOptions {
   std::vector<std::string> methods = {"atu", "per_frame", "per_frame_smoothed"};
@@ -81,6 +85,7 @@ struct TrackingBenchmarkResult {
   std::vector<double> registration_seconds, observation_seconds;
   std::vector<int> frames_without_person;
   std::vector<int> frames_mirrored;  // frames BlazePose read mirrored, relabelled
+  std::vector<int> prior_frames_seen;  // frames of the sequence its prior trained on (-1: unknown)
   MotionErrors mean(size_t method) const;
   double mean_seconds(size_t method) const;
   std::string table() const;      // method x MPJPE / PA-MPJPE / PVE / Accel / seconds
