@@ -259,6 +259,20 @@ std::vector<ClipWindow> parse_clip_windows(const std::string& text) {
   return windows;
 }
 
+namespace {
+// Per frame of [0, trained) of `clip`: 1 unless an excluded window covers it.
+std::vector<uint8_t> training_mask(const std::string& clip, int trained, const std::vector<ClipWindow>& excluded,
+                                   double fps) {
+  std::vector<uint8_t> kept(std::max(trained, 0), 1);
+  for (const ClipWindow& w : excluded) {
+    if (w.clip != clip) continue;
+    const auto [first, last] = window_frames(w, fps);
+    for (int i = std::max(first, 0); i < std::min(last, trained); ++i) kept[i] = 0;
+  }
+  return kept;
+}
+}  // namespace
+
 std::map<std::string, int> training_frames_of(const PosePrior& prior) {
   std::map<std::string, int> trained;
   const auto it = prior.metadata.find("training_frames");
@@ -283,16 +297,10 @@ int frames_trained_in(const PosePrior& prior, const ClipWindow& window) {
   if (const auto it = prior.metadata.find("excluded_windows"); it != prior.metadata.end()) {
     excluded = parse_clip_windows(it->second);
   }
+  const std::vector<uint8_t> kept = training_mask(window.clip, trained, excluded, fps);
   const auto [first, last] = window_frames(window, fps);
   int count = 0;
-  for (int i = std::max(first, 0); i < std::min(last, trained); ++i) {
-    bool kept_out = false;
-    for (const ClipWindow& e : excluded) {
-      const auto [a, b] = window_frames(e, fps);
-      kept_out = kept_out || (e.clip == window.clip && i >= a && i < b);
-    }
-    count += kept_out ? 0 : 1;
-  }
+  for (int i = std::max(first, 0); i < std::min(last, trained); ++i) count += kept[i];
   return count;
 }
 
@@ -317,13 +325,7 @@ PoseDataset make_pose_dataset(const BodyModelData& model, const std::vector<std:
     } else {
       clip.training_frames = static_cast<int>(std::floor(clip.frames * (1.0 - options.heldout_fraction)));
     }
-    // Frame by frame: kept for training unless an excluded window covers it.
-    std::vector<uint8_t> keep(clip.training_frames, 1);
-    for (const ClipWindow& w : options.excluded) {
-      if (w.clip != clip.name) continue;
-      const auto [first, last] = window_frames(w, options.fps);
-      for (int i = std::max(first, 0); i < std::min(last, clip.training_frames); ++i) keep[i] = 0;
-    }
+    const std::vector<uint8_t> keep = training_mask(clip.name, clip.training_frames, options.excluded, options.fps);
     std::vector<int64_t> kept, dropped;
     for (int i = 0; i < clip.training_frames; ++i) (keep[i] ? kept : dropped).push_back(i);
     clip.excluded_frames = static_cast<int>(dropped.size());
