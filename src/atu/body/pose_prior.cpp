@@ -273,6 +273,12 @@ std::vector<uint8_t> training_mask(const std::string& clip, int trained, const s
 }
 }  // namespace
 
+std::string format_training_frames(const PoseDataset& data) {
+  std::string text;
+  for (const PoseDataset::Clip& c : data.clips) text += c.name + "\t" + std::to_string(c.training_frames) + "\n";
+  return text;
+}
+
 std::map<std::string, int> training_frames_of(const PosePrior& prior) {
   std::map<std::string, int> trained;
   const auto it = prior.metadata.find("training_frames");

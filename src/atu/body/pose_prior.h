@@ -124,6 +124,9 @@ struct PoseDatasetOptions {
 
 PoseDataset make_pose_dataset(const BodyModelData& model, const std::vector<std::filesystem::path>& bvh_files,
                               const PoseDatasetOptions& options = {});
+// The "training_frames" metadata of a prior trained on `data` (one "clip\tframes" line per
+// clip), which training_frames_of reads.
+std::string format_training_frames(const PoseDataset& data);
 
 // For each joint, its left-right mirror by name (left_/right_, Left/Right, L/R prefixes), or itself.
 std::vector<int> mirror_joints(const std::vector<std::string>& names);

@@ -97,6 +97,9 @@ TEST(PosePrior, WindowsKeptOutOfTrainingAreHeldOutAndRecorded) {
   EXPECT_TRUE(torch::equal(held.training.slice(0, 0, 30), all.training.slice(0, 0, 30)));
   EXPECT_TRUE(torch::equal(held.training[30], all.training[180]));
   EXPECT_TRUE(torch::equal(held.heldout[0], all.training[30]));
+  // The record of what it trained on reads back.
+  prior.metadata["training_frames"] = format_training_frames(held);
+  EXPECT_EQ(training_frames_of(prior), (std::map<std::string, int>{{"01_01.bvh", held.clips[0].training_frames}}));
 }
 
 TEST(PosePrior, SaveLoadRoundTripKeepsTheNetwork) {

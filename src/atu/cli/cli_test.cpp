@@ -612,6 +612,10 @@ TEST(Cli, BenchTrackingRunsATinySequenceAndSavesItsTracks) {
     EXPECT_LE(m["depth_error"].get<double>(), m["mpjpe"].get<double>() + 1e-9) << method;
     EXPECT_LE(m["image_plane_error"].get<double>(), m["mpjpe"].get<double>() + 1e-9) << method;
     EXPECT_GT(m["image_plane_error"].get<double>() + m["depth_error"].get<double>(), 0.0) << method;
+    // What the divergence guard did, per sequence.
+    for (const char* key : {"frames_poorly_fit", "restarts", "refits"}) {
+      EXPECT_GE(m["per_sequence"][0][key].get<int>(), 0) << method << " " << key;
+    }
   }
   const io::NpzArchive saved = io::read_npz(dir / "tracks" / "tiny_atu.npz");
   EXPECT_EQ(saved.at("joints").shape, (std::vector<int64_t>{4, 24, 3}));

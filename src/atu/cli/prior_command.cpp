@@ -102,7 +102,6 @@ void add_prior_commands(CLI::App& app, Commands& commands) {
     }
     const body::PoseDataset data = body::make_pose_dataset(model, clips, data_options);
     nlohmann::json clip_json = nlohmann::json::array();
-    std::string training_frames;
     for (size_t i = 0; i < data.clips.size(); ++i) {
       const auto& c = data.clips[i];
       spdlog::info("data: {} ({}): {} frames at {} fps, first {} for training ({} of them in held-out windows), last {} held out",
@@ -110,7 +109,6 @@ void add_prior_commands(CLI::App& app, Commands& commands) {
                    c.frames - c.training_frames);
       clip_json.push_back({{"name", c.name}, {"path", clips[i].string()}, {"frames", c.frames},
                            {"training_frames", c.training_frames}, {"excluded_frames", c.excluded_frames}});
-      training_frames += c.name + "\t" + std::to_string(c.training_frames) + "\n";
     }
     spdlog::info("data: {} training poses (with mirrored copies), {} held out, {} joints of {}; seed {}",
                  data.training.size(0), data.heldout.size(0), data.joint_names.size(), model.name, t->training.seed);
@@ -120,7 +118,7 @@ void add_prior_commands(CLI::App& app, Commands& commands) {
     print_evaluation("training poses", train_eval);
     print_evaluation("held-out poses", heldout);
     p.metadata["model"] = model.name;
-    p.metadata["training_frames"] = training_frames;
+    p.metadata["training_frames"] = body::format_training_frames(data);
     p.metadata["fps"] = std::to_string(t->fps);
     if (!data_options.excluded.empty()) p.metadata["excluded_windows"] = body::format_clip_windows(data_options.excluded);
     p.metadata["seed"] = std::to_string(t->training.seed);

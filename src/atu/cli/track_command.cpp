@@ -57,8 +57,12 @@ void add_tracker_options(CLI::App* sub, fit::TrackerOptions& t) {
                   "tracked body's (median) is reported as poorly fit")->check(CLI::Range(0.0, 1.0))->capture_default_str();
   sub->add_option("--diverged-fraction", t.diverged_fraction, "More frames than this share poorly fit at the end of the "
                   "warm-up and the fit has gone wrong: the warm-up starts again")->check(CLI::Range(0.0, 1.0))->capture_default_str();
-  sub->add_option("--restarts", t.restarts, "At most this many fresh warm-ups (seed + 1, + 2, ...) when one goes wrong "
-                  "(0: warn only)")->check(CLI::Range(0, 20))->capture_default_str();
+  sub->add_option("--restarts", t.restarts, "At most this many fresh warm-ups (seed + 1000, + 2000, ...) when one goes "
+                  "wrong (0: warn only)")->check(CLI::Range(0, 20))->capture_default_str();
+  sub->add_option("--refit-fraction", t.refit_fraction, "More frames than this share poorly fit at the end of the full fit "
+                  "and it has gone wrong: the whole fit starts again")->check(CLI::Range(0.0, 1.0))->capture_default_str();
+  sub->add_option("--refits", t.refits, "At most this many fresh whole fits when one ends poorly fit (0: warn only)")
+      ->check(CLI::Range(0, 10))->capture_default_str();
 }
 
 void add_observation_options(CLI::App* sub, fit::ObservationOptions& o) {

@@ -198,9 +198,9 @@ std::string TrackingBenchmarkResult::table() const {
   for (size_t m = 0; m < methods.size(); ++m) {
     for (size_t q = 0; q < results[m].size(); ++q) {
       const MethodSequenceResult& r = results[m][q];
-      if (r.restarts > 0 || r.frames_poorly_fit > 0) {
-        s += fmt::format("({} / {}: {} warm-ups started again, {} frames poorly fit)\n", methods[m], sequences[q].name,
-                         r.restarts, r.frames_poorly_fit);
+      if (r.restarts > 0 || r.refits > 0 || r.frames_poorly_fit > 0) {
+        s += fmt::format("({} / {}: {} warm-ups and {} whole fits started again, {} frames poorly fit)\n", methods[m],
+                         sequences[q].name, r.restarts, r.refits, r.frames_poorly_fit);
       }
     }
   }
@@ -228,6 +228,7 @@ nlohmann::json TrackingBenchmarkResult::to_json() const {
       r["landmark_fit"] = results[m][s].landmark_fit;
       r["frames_poorly_fit"] = results[m][s].frames_poorly_fit;
       r["restarts"] = results[m][s].restarts;
+      r["refits"] = results[m][s].refits;
       per.push_back(r);
     }
     j["per_sequence"] = per;
@@ -259,7 +260,8 @@ nlohmann::json TrackingBenchmarkResult::to_json() const {
                      {"landmark_fit", "image heights, the median frame's median distance of the observed landmarks from the "
                                       "tracked body's (the divergence guard's measure)"},
                      {"frames_poorly_fit", "frames whose landmark distance exceeds the guard's threshold"},
-                     {"restarts", "warm-ups the divergence guard started again"},
+                     {"restarts", "warm-ups the divergence guard started again (in the fit returned)"},
+                     {"refits", "whole fits the divergence guard started again"},
                      {"prior_frames_seen", "frames of the sequence its prior trained on (-1: the prior does not say; "
                                            "version 2 asks for 0)"}}},
           {"sequences", seq}};
@@ -421,6 +423,7 @@ TrackingBenchmarkResult run_tracking_benchmark(const std::vector<TrackingSequenc
       msr.landmark_fit = r.landmark_fit.median;
       msr.frames_poorly_fit = static_cast<int>(r.landmark_fit.poor.size());
       msr.restarts = r.restarts;
+      msr.refits = r.refits;
     };
     for (size_t m = 0; m < options.methods.size(); ++m) {
       const std::string& method = options.methods[m];
@@ -445,11 +448,11 @@ TrackingBenchmarkResult run_tracking_benchmark(const std::vector<TrackingSequenc
       }
       spdlog::info("bench tracking: {} / {}: MPJPE {:.4f} m (depth {:.4f}, image plane {:.4f}, frame 0 {:.4f}), PVE {:.4f} m, "
                    "accel {:.3f} m/s^2 (the truth's own {:.2f}, the track's {:.2f}; initial MPJPE {:.4f}), {:.1f} s; "
-                   "landmarks {:.1f} px off (median frame), {} frames poorly fit, {} restarts",
+                   "landmarks {:.1f} px off (median frame), {} frames poorly fit, {} restarts, {} refits",
                    seq.name, method, msr.errors.mpjpe, msr.errors.depth_error, msr.errors.image_plane_error,
                    msr.errors.first_frame_mpjpe, msr.errors.pve, msr.errors.accel, msr.errors.truth_accel,
                    msr.errors.tracked_accel, initial.mpjpe, msr.seconds, msr.landmark_fit * options.height,
-                   msr.frames_poorly_fit, msr.restarts);
+                   msr.frames_poorly_fit, msr.restarts, msr.refits);
       result.results[m].push_back(msr);
     }
   }

@@ -72,10 +72,12 @@ struct MethodSequenceResult {
   double seconds = 0;    // tracking only
   std::string timings;   // where the time went
   // The divergence guard's view (fit/landmark_fit.h): the output's median landmark distance,
-  // image heights (the median frame), its poorly fit frames, the warm-ups started again.
+  // image heights (the median frame), its poorly fit frames, the warm-ups and whole fits started
+  // again.
   double landmark_fit = 0;
   int frames_poorly_fit = 0;
   int restarts = 0;
+  int refits = 0;
 };
 
 struct TrackingBenchmarkResult {

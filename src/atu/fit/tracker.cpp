@@ -40,6 +40,29 @@ constexpr double kMaxTorsoTwistDeg = 60;
 // ten frames before the turn (0.0703 -> 0.0870 m MPJPE on the whole clip; README, Tracking).
 constexpr double kWorldAngleSigmaDeg = 30;
 
+// The loss log as a (rows, 2 + terms) float64 tensor (iteration, terms, total), for checkpoints.
+torch::Tensor log_tensor(const std::vector<TrackingLogEntry>& entries) {
+  torch::Tensor log = torch::zeros({static_cast<int64_t>(entries.size()), kTermCount + 2}, torch::kFloat64);
+  for (size_t r = 0; r < entries.size(); ++r) {
+    log[r][0] = entries[r].iteration;
+    for (int k = 0; k < kTermCount; ++k) log[r][1 + k] = entries[r].terms[k].second;
+    log[r][1 + kTermCount] = entries[r].total;
+  }
+  return log;
+}
+
+std::vector<TrackingLogEntry> log_entries(const torch::Tensor& log) {
+  std::vector<TrackingLogEntry> entries;
+  for (int64_t r = 0; r < log.size(0); ++r) {
+    TrackingLogEntry e;
+    e.iteration = static_cast<int>(log[r][0].item<double>());
+    for (int k = 0; k < kTermCount; ++k) e.terms.emplace_back(kTerms[k], log[r][1 + k].item<double>());
+    e.total = log[r][1 + kTermCount].item<double>();
+    entries.push_back(e);
+  }
+  return entries;
+}
+
 torch::Tensor faces_of(const MatX3i& f) {
   return torch::from_blob(const_cast<int*>(f.data()), {f.rows(), 3}, torch::kInt32).to(torch::kInt64);
 }
@@ -294,11 +317,26 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
     torch::NoGradGuard no_grad;
     if (offsets.defined()) offsets.zero_();
   };
-  int attempt = 0;  // warm-ups started again so far; the batches' seed is o.seed + attempt
+  int attempt = 0;      // warm-ups started again in this fit
+  int refits_done = 0;  // whole fits started again
+  // The seed of the current start: fresh start k (warm-up restarts and refits alike) draws its
+  // initialisation and batches with seed + 1000 k, out of reach of the next seeds' own starts.
+  const auto start_seed = [&] {
+    return o.seed + 1000ULL * static_cast<uint64_t>(refits_done * (o.restarts + 1) + attempt);
+  };
   // The best warm-up so far that went wrong, by its share of poorly fit frames, and its
   // parameters (kept in the checkpoint, so that a resumed run chooses as an uninterrupted one).
   double best_share = 2;
   std::vector<torch::Tensor> best_parameters;
+  // The best whole fit so far that ended poorly fit, by the same share (kept in the checkpoint).
+  struct KeptFit {
+    double share = 2;  // above 1: none kept
+    std::vector<torch::Tensor> parameters;
+    torch::Tensor offsets;
+    std::vector<TrackingLogEntry> log;
+    int iterations = 0, restarts = 0;
+    bool converged = false;
+  } kept;
 
   // Resume.
   int start = 0;
@@ -314,7 +352,7 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
       fail(ErrorCode::kBadValue, kStage, o.checkpoint.string(), "the checkpoint was written by another version of atu (its "
            "log has {} terms, this one {}): remove it or run without --resume", log.dim() == 2 ? log.size(1) - 2 : -1, kTermCount);
     }
-    if (meta.size(0) < 4 || meta.size(0) > 6 || meta[1].item<int64_t>() != T) {
+    if (meta.size(0) < 4 || meta.size(0) > 8 || meta[1].item<int64_t>() != T) {
       fail(ErrorCode::kBadValue, kStage, o.checkpoint.string(), "the checkpoint is for {} frames, the video has {}",
            meta.size(0) > 1 ? meta[1].item<int64_t>() : -1, T);
     }
@@ -337,13 +375,24 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
         best_parameters.push_back(p);
       }
     }
-    for (int64_t r = 0; r < log.size(0); ++r) {
-      TrackingLogEntry e;
-      e.iteration = static_cast<int>(log[r][0].item<double>());
-      for (int k = 0; k < kTermCount; ++k) e.terms.emplace_back(kTerms[k], log[r][1 + k].item<double>());
-      e.total = log[r][1 + kTermCount].item<double>();
-      result.log.push_back(e);
+    if (meta.size(0) >= 7) refits_done = static_cast<int>(meta[6].item<double>());
+    if (meta.size(0) >= 8) kept.share = meta[7].item<double>();
+    if (kept.share <= 1) {
+      for (size_t k = 0; k < trajectory->parameters().size(); ++k) {
+        torch::Tensor p;
+        archive.read(fmt::format("kept_parameter_{}", k), p);
+        kept.parameters.push_back(p);
+      }
+      if (offsets.defined()) archive.read("kept_offsets", kept.offsets);
+      torch::Tensor kept_log, kept_meta;
+      archive.read("kept_log", kept_log);
+      archive.read("kept_meta", kept_meta);
+      kept.log = log_entries(kept_log);
+      kept.iterations = static_cast<int>(kept_meta[0].item<double>());
+      kept.restarts = static_cast<int>(kept_meta[1].item<double>());
+      kept.converged = kept_meta[2].item<double>() > 0;
     }
+    result.log = log_entries(log);
     result.resumed_at = start;
     spdlog::info("tracking: resumed from {} at iteration {}", o.checkpoint.string(), start);
   }
@@ -354,16 +403,19 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
     if (offsets.defined()) archive.write("offsets", offsets.detach());
     adam.save(archive);
     archive.write("meta", torch::tensor({static_cast<double>(iteration), static_cast<double>(T), previous_window, window_sum,
-                                         static_cast<double>(attempt), best_share},
+                                         static_cast<double>(attempt), best_share, static_cast<double>(refits_done),
+                                         kept.share},
                                         torch::kFloat64));
     for (size_t k = 0; k < best_parameters.size(); ++k) archive.write(fmt::format("best_parameter_{}", k), best_parameters[k]);
-    torch::Tensor log = torch::zeros({static_cast<int64_t>(result.log.size()), kTermCount + 2}, torch::kFloat64);
-    for (size_t r = 0; r < result.log.size(); ++r) {
-      log[r][0] = result.log[r].iteration;
-      for (int k = 0; k < kTermCount; ++k) log[r][1 + k] = result.log[r].terms[k].second;
-      log[r][1 + kTermCount] = result.log[r].total;
+    if (kept.share <= 1) {
+      for (size_t k = 0; k < kept.parameters.size(); ++k) archive.write(fmt::format("kept_parameter_{}", k), kept.parameters[k]);
+      if (kept.offsets.defined()) archive.write("kept_offsets", kept.offsets);
+      archive.write("kept_log", log_tensor(kept.log));
+      archive.write("kept_meta", torch::tensor({static_cast<double>(kept.iterations), static_cast<double>(kept.restarts),
+                                                kept.converged ? 1.0 : 0.0},
+                                               torch::kFloat64));
     }
-    archive.write("log", log);
+    archive.write("log", log_tensor(result.log));
     const std::filesystem::path tmp = o.checkpoint.string() + ".tmp";
     std::filesystem::create_directories(o.checkpoint.parent_path().empty() ? "." : o.checkpoint.parent_path());
     try {
@@ -380,228 +432,289 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
   Progress progress("tracking", total_iterations);
   progress.set(start);
   int it = start, steps = 0;
-  for (; it < total_iterations; ++it) {
-    if (o.stop_after >= 0 && steps >= o.stop_after) {
-      result.interrupted = true;
-      break;
-    }
-    if (it == warmup && warmup > 0) {
-      ScopedTimer timer(result.timings, "divergence guard");
-      LandmarkFit fit = fit_of_trajectory();
-      const double share = fit.measured > 0 ? static_cast<double>(fit.poor.size()) / fit.measured : 0.0;
-      const double px = obs.camera.height;
-      if (fit.measured > 0) {
-        spdlog::info("tracking: after the warm-up the landmarks lie {:.1f} px from the body's (median frame; 90% within {:.1f}, "
-                     "worst {:.1f}); {} of {} frames beyond {:.0f} px",
-                     fit.median * px, fit.p90 * px, fit.worst * px, fit.poor.size(), fit.measured, o.poor_fit_threshold * px);
-      }
-      const bool diverged = share > o.diverged_fraction;
-      if (diverged && share < best_share) {
-        best_share = share;
-        best_parameters.clear();
-        for (const torch::Tensor& p : trajectory->parameters()) best_parameters.push_back(p.detach().clone());
-      }
-      if (diverged && attempt < o.restarts) {
-        ++attempt;
-        spdlog::warn("tracking: the warm-up went wrong ({} of {} frames' landmarks more than {:.0f} px from the body's: frames {}); "
-                     "starting it again from a fresh initialisation (seed {}; restart {} of at most {})",
-                     fit.poor.size(), fit.measured, o.poor_fit_threshold * px, frame_runs(fit.poor), o.seed + attempt, attempt,
-                     o.restarts);
-        initialise_again(o.seed + attempt);
-        result.log.clear();
-        it = -1;  // the loop's ++ starts the warm-up again
-        progress.set(0);
-        continue;
-      }
-      if (diverged) {
-        if (share > best_share) {
-          set_trajectory(best_parameters);
-          fit = fit_of_trajectory();
-        }
-        if (attempt == 0) {
-          spdlog::warn("tracking: the warm-up went wrong ({} of {} frames poorly fit: frames {}); without restarts the full fit "
-                       "goes on from it, and its result may be poor there",
-                       fit.poor.size(), fit.measured, frame_runs(fit.poor));
-        } else {
-          spdlog::warn("tracking: every warm-up went wrong ({} attempts); the full fit goes on from the best ({} of {} frames "
-                       "poorly fit: frames {}), and its result may be poor there",
-                       attempt + 1, fit.poor.size(), fit.measured, frame_runs(fit.poor));
-        }
-      }
-      result.warmup_fit = std::move(fit);
-    }
-    const torch::Tensor frames = batch_frames(T, o.batch, o.seed + attempt, it);
-    if (o.learning_rate_end != 1.0) set_learning_rates(it);
-    const int64_t B = frames.size(0);
-    const bool warming_up = it < warmup;  // landmark terms only: no mesh, no render
-    std::array<torch::Tensor, kTermCount> terms;
-    Deformer::State s;
-    {
-      ScopedTimer timer(result.timings, warming_up ? "deform (keypoints; warm-up)" : "deform (body + binding)");
-      s = deform(frames, !warming_up);
-    }
-    torch::Tensor lm;  // (B,33,3) the body's BlazePose points, for the 2D and the 3D term
-    {
-      ScopedTimer timer(result.timings, "term joints");
-      const torch::Tensor observed = observed_landmarks.index_select(0, frames);
-      lm = s.points.blazepose;
-      const torch::Tensor px = render::project_vertices(lm, {obs.camera}).pixels;
-      terms[0] = o.joint_weight * geman_mcclure_landmarks(px, observed.slice(2, 0, 2), observed.select(2, 2) * landmark_valid,
-                                                          obs.camera.height, o.gm_sigma);
-    }
-    // The body's BlazePose points in camera axes, for the 3D term and the hip heading.
-    const torch::Tensor lm_camera =
-        observed_world.defined() || observed_heading.angle.defined() ? torch::matmul(lm, cam_rotation.t()) : torch::Tensor();
-    if (observed_world.defined()) {
-      ScopedTimer timer(result.timings, "term world");
-      terms[9] = o.world_weight * geman_mcclure_centred_3d(lm_camera, observed_world.index_select(0, frames),
-                                                           world_confidence.index_select(0, frames), kLeftHip, kRightHip,
-                                                           o.world_sigma, o.world_dead_zone);
-    }
-    const double angle_zone = o.world_angle_zone_deg * M_PI / 180.0, angle_sigma = kWorldAngleSigmaDeg * M_PI / 180.0;
-    if (observed_twist.angle.defined()) {
-      ScopedTimer timer(result.timings, "term world twist");
-      terms[12] = o.world_twist_weight * angle_beyond_zone(body::blazepose_torso_twist(lm), observed_twist.angle.index_select(0, frames),
-                                                           observed_twist.confidence.index_select(0, frames), angle_zone, angle_sigma);
-    }
-    if (observed_heading.angle.defined()) {
-      ScopedTimer timer(result.timings, "term world heading");
-      terms[13] = o.world_heading_weight * angle_beyond_zone(hip_heading(lm_camera),
-                                                             observed_heading.angle.index_select(0, frames),
-                                                             observed_heading.confidence.index_select(0, frames), angle_zone,
-                                                             angle_sigma);
-    }
-    // The shading term's raster also gives the silhouette term's hard mask.
-    const bool shading = !warming_up && o.shading_weight > 0 && obs.intensity.defined();
-    LambertRender lambert;
-    if (shading) {
-      ScopedTimer timer(result.timings, "term shading (render)");
-      lambert = render_lambert(s.mesh, faces, sil_camera, sil_h, sil_w, o.shading.shade);
-    }
-    if (!warming_up) {
-      ScopedTimer timer(result.timings, "term silhouette");
-      torch::Tensor alpha = render::soft_silhouette(s.mesh, faces, {sil_camera}, sil_h, sil_w, o.silhouette);
-      if (o.debias_silhouette) {
-        // A dense mesh's soft silhouette spills past the outline (many sub-pixel faces add up
-        // outside it), and BCE against a hard mask then shrinks the body (measured: a still
-        // video drifted 0.4 body heights away from the camera in 20 steps). The values are the
-        // hard render of the same mesh, the gradient the soft one's (silhouette_mismatch).
-        torch::Tensor hard;
-        if (shading) {
-          hard = lambert.mask.to(alpha.scalar_type());
-        } else {
-          torch::NoGradGuard no_grad;
-          hard = torch::zeros_like(alpha);
-          for (int64_t b = 0; b < B; ++b) {
-            const torch::Tensor v = s.mesh[b].detach().contiguous();
-            const Image mask = render::render_mask(Eigen::Map<const MatX3f>(v.data_ptr<float>(), v.size(0), 3), mesh_faces, sil_camera);
-            auto h = hard.accessor<float, 3>();
-            for (int y = 0; y < sil_h; ++y) {
-              for (int x = 0; x < sil_w; ++x) h[b][y][x] = mask.at(x, y)[0] > 0 ? 1.0f : 0.0f;
-            }
-          }
-        }
-        terms[1] = o.silhouette_weight * silhouette_mismatch(alpha, hard, obs.silhouettes.index_select(0, frames));
-      } else {
-        terms[1] = o.silhouette_weight * silhouette_bce(alpha, obs.silhouettes.index_select(0, frames));
-      }
-    }
-    if (shading) {
-      ScopedTimer timer(result.timings, "term shading");
-      terms[10] = o.shading_weight * shading_loss(lambert, obs.intensity.index_select(0, frames),
-                                                  obs.silhouettes.index_select(0, frames), o.shading);
-    }
-    if (!warming_up && features && o.feature_weight > 0) {
-      ScopedTimer timer(result.timings, "term features");
-      terms[2] = o.feature_weight * features(frames, s.mesh);
-    }
-    torch::Tensor joints;  // (B,24,3), for both temporal terms
-    if (o.temporal_weight > 0 || o.acceleration_weight > 0) joints = s.points.smpl;
-    if (o.temporal_weight > 0) {
-      ScopedTimer timer(result.timings, "term temporal");
-      terms[3] = o.temporal_weight * (temporal_difference(s.translation) + temporal_difference(s.rotation) +
-                                      temporal_difference(s.pose) + temporal_difference(joints));
-    }
-    if (o.acceleration_weight > 0) {
-      ScopedTimer timer(result.timings, "term acceleration");
-      // Second differences per (1/30 s)^2, so that a weight means the same physical
-      // acceleration at any frame rate; the loss squares them.
-      const double per_30fps_squared = std::pow(obs.fps / 30.0, 4);
-      terms[11] = o.acceleration_weight * per_30fps_squared *
-                  (temporal_acceleration(joints) + temporal_acceleration(s.translation));
-    }
-    if (o.bending_weight > 0) {
-      ScopedTimer timer(result.timings, "term bending");
-      terms[4] = o.bending_weight * body::extreme_bending_loss(limits, s.pose).mean();
-    }
-    if (o.pose_weight > 0) {
-      ScopedTimer timer(result.timings, "term pose prior");
-      terms[5] = o.pose_weight * (prior ? prior->encode(s.pose.index_select(1, prior_joints)).first.pow(2).sum(-1).mean()
-                                        : (s.pose - deform.pose0()).pow(2).sum({1, 2}).mean());
-    }
-    if (o.limit_weight > 0 || o.twist_weight > 0) {
-      ScopedTimer timer(result.timings, "term limits");
-      terms[8] = o.limit_weight * body::joint_limit_loss(limits, s.pose).mean();
-      if (o.twist_weight > 0 && twist_defined) {
-        terms[8] = terms[8] + o.twist_weight * body::torso_twist_loss(s.points.smpl, kMaxTorsoTwistDeg * M_PI / 180.0).mean();
-      }
-    }
-    if (floor_joints.defined()) {
-      ScopedTimer timer(result.timings, "term floor");
-      terms[14] = o.floor_weight * floor_penetration(s.points.smpl.index_select(1, floor_joints), floor_height, body_height,
-                                                     o.floor_tolerance);
-    }
-    if (arap && !warming_up) {
-      ScopedTimer timer(result.timings, "term arap");
-      terms[6] = o.arap_weight * (*arap)(s.mesh);
-    }
-    if (offsets.defined() && o.offset_weight > 0) {
-      terms[7] = o.offset_weight * offsets.index_select(0, frames).pow(2).sum(-1).mean();
-    }
-    torch::Tensor loss = torch::zeros({});
-    for (const auto& t : terms) {
-      if (t.defined()) loss = loss + t;
-    }
-    {
-      ScopedTimer timer(result.timings, warming_up ? "backward + step (warm-up)" : "backward + step");
-      adam.zero_grad();
-      loss.backward();
-      adam.step();
-    }
-    const double value = loss.item<double>();
-    if (!std::isfinite(value)) fail(ErrorCode::kInternal, kStage, "", "the loss became {} at iteration {}", value, it);
-    ++steps;
-    const int done = it + 1;
-    if (done % o.log_every == 0 || done == total_iterations) {
-      TrackingLogEntry e;
-      e.iteration = done;
-      e.total = value;
-      for (int k = 0; k < kTermCount; ++k) e.terms.emplace_back(kTerms[k], terms[k].defined() ? terms[k].item<double>() : 0.0);
-      std::string line;
-      for (const auto& [name, v] : e.terms) {
-        if (v != 0) line += fmt::format(" {} {:.3e}", name, v);
-      }
-      spdlog::debug("tracking {}: loss {:.4e};{}", done, value, line);
-      result.log.push_back(e);
-      progress.set_status(fmt::format("loss {:.4f}", value));
-    }
-    progress.set(done);
-    if (!warming_up) window_sum += value;  // convergence is judged on the full fit alone
-    if (!warming_up && o.converge_window > 0 && (done - warmup) % o.converge_window == 0) {
-      const double mean = window_sum / o.converge_window;
-      window_sum = 0;
-      const bool converged = previous_window > 0 && (previous_window - mean) < 1e-3 * previous_window;
-      previous_window = mean;
-      if (converged) {
-        result.converged = true;
-        it = done;
-        if (done % o.checkpoint_every == 0) save_checkpoint(done);
+  for (;;) {  // a whole fit, and again when the guard starts it over
+    for (; it < total_iterations; ++it) {
+      if (o.stop_after >= 0 && steps >= o.stop_after) {
+        result.interrupted = true;
         break;
       }
+      if (it == warmup && warmup > 0) {
+        ScopedTimer timer(result.timings, "divergence guard");
+        LandmarkFit fit = fit_of_trajectory();
+        const double share = fit.measured > 0 ? static_cast<double>(fit.poor.size()) / fit.measured : 0.0;
+        const double px = obs.camera.height;
+        if (fit.measured > 0) {
+          spdlog::info("tracking: after the warm-up the landmarks lie {:.1f} px from the body's (median frame; 90% within {:.1f}, "
+                       "worst {:.1f}); {} of {} frames beyond {:.0f} px",
+                       fit.median * px, fit.p90 * px, fit.worst * px, fit.poor.size(), fit.measured, o.poor_fit_threshold * px);
+        }
+        const bool diverged = share > o.diverged_fraction;
+        if (diverged && share < best_share) {
+          best_share = share;
+          best_parameters.clear();
+          for (const torch::Tensor& p : trajectory->parameters()) best_parameters.push_back(p.detach().clone());
+        }
+        if (diverged && attempt < o.restarts) {
+          ++attempt;
+          spdlog::warn("tracking: the warm-up went wrong ({} of {} frames' landmarks more than {:.0f} px from the body's: frames {}); "
+                       "starting it again from a fresh initialisation (seed {}; restart {} of at most {})",
+                       fit.poor.size(), fit.measured, o.poor_fit_threshold * px, frame_runs(fit.poor), start_seed(), attempt,
+                       o.restarts);
+          initialise_again(start_seed());
+          result.log.clear();
+          it = -1;  // the loop's ++ starts the warm-up again
+          progress.set(0);
+          continue;
+        }
+        if (diverged) {
+          if (share > best_share) {
+            set_trajectory(best_parameters);
+            fit = fit_of_trajectory();
+          }
+          if (attempt == 0) {
+            spdlog::warn("tracking: the warm-up went wrong ({} of {} frames poorly fit: frames {}); without restarts the full fit "
+                         "goes on from it, and its result may be poor there",
+                         fit.poor.size(), fit.measured, frame_runs(fit.poor));
+          } else {
+            spdlog::warn("tracking: every warm-up went wrong ({} attempts); the full fit goes on from the best ({} of {} frames "
+                         "poorly fit: frames {}), and its result may be poor there",
+                         attempt + 1, fit.poor.size(), fit.measured, frame_runs(fit.poor));
+          }
+        }
+        result.warmup_fit = std::move(fit);
+      }
+      const torch::Tensor frames = batch_frames(T, o.batch, start_seed(), it);
+      if (o.learning_rate_end != 1.0) set_learning_rates(it);
+      const int64_t B = frames.size(0);
+      const bool warming_up = it < warmup;  // landmark terms only: no mesh, no render
+      std::array<torch::Tensor, kTermCount> terms;
+      Deformer::State s;
+      {
+        ScopedTimer timer(result.timings, warming_up ? "deform (keypoints; warm-up)" : "deform (body + binding)");
+        s = deform(frames, !warming_up);
+      }
+      torch::Tensor lm;  // (B,33,3) the body's BlazePose points, for the 2D and the 3D term
+      {
+        ScopedTimer timer(result.timings, "term joints");
+        const torch::Tensor observed = observed_landmarks.index_select(0, frames);
+        lm = s.points.blazepose;
+        const torch::Tensor px = render::project_vertices(lm, {obs.camera}).pixels;
+        terms[0] = o.joint_weight * geman_mcclure_landmarks(px, observed.slice(2, 0, 2), observed.select(2, 2) * landmark_valid,
+                                                            obs.camera.height, o.gm_sigma);
+      }
+      // The body's BlazePose points in camera axes, for the 3D term and the hip heading.
+      const torch::Tensor lm_camera =
+          observed_world.defined() || observed_heading.angle.defined() ? torch::matmul(lm, cam_rotation.t()) : torch::Tensor();
+      if (observed_world.defined()) {
+        ScopedTimer timer(result.timings, "term world");
+        terms[9] = o.world_weight * geman_mcclure_centred_3d(lm_camera, observed_world.index_select(0, frames),
+                                                             world_confidence.index_select(0, frames), kLeftHip, kRightHip,
+                                                             o.world_sigma, o.world_dead_zone);
+      }
+      const double angle_zone = o.world_angle_zone_deg * M_PI / 180.0, angle_sigma = kWorldAngleSigmaDeg * M_PI / 180.0;
+      if (observed_twist.angle.defined()) {
+        ScopedTimer timer(result.timings, "term world twist");
+        terms[12] = o.world_twist_weight * angle_beyond_zone(body::blazepose_torso_twist(lm), observed_twist.angle.index_select(0, frames),
+                                                             observed_twist.confidence.index_select(0, frames), angle_zone, angle_sigma);
+      }
+      if (observed_heading.angle.defined()) {
+        ScopedTimer timer(result.timings, "term world heading");
+        terms[13] = o.world_heading_weight * angle_beyond_zone(hip_heading(lm_camera),
+                                                               observed_heading.angle.index_select(0, frames),
+                                                               observed_heading.confidence.index_select(0, frames), angle_zone,
+                                                               angle_sigma);
+      }
+      // The shading term's raster also gives the silhouette term's hard mask.
+      const bool shading = !warming_up && o.shading_weight > 0 && obs.intensity.defined();
+      LambertRender lambert;
+      if (shading) {
+        ScopedTimer timer(result.timings, "term shading (render)");
+        lambert = render_lambert(s.mesh, faces, sil_camera, sil_h, sil_w, o.shading.shade);
+      }
+      if (!warming_up) {
+        ScopedTimer timer(result.timings, "term silhouette");
+        torch::Tensor alpha = render::soft_silhouette(s.mesh, faces, {sil_camera}, sil_h, sil_w, o.silhouette);
+        if (o.debias_silhouette) {
+          // A dense mesh's soft silhouette spills past the outline (many sub-pixel faces add up
+          // outside it), and BCE against a hard mask then shrinks the body (measured: a still
+          // video drifted 0.4 body heights away from the camera in 20 steps). The values are the
+          // hard render of the same mesh, the gradient the soft one's (silhouette_mismatch).
+          torch::Tensor hard;
+          if (shading) {
+            hard = lambert.mask.to(alpha.scalar_type());
+          } else {
+            torch::NoGradGuard no_grad;
+            hard = torch::zeros_like(alpha);
+            for (int64_t b = 0; b < B; ++b) {
+              const torch::Tensor v = s.mesh[b].detach().contiguous();
+              const Image mask = render::render_mask(Eigen::Map<const MatX3f>(v.data_ptr<float>(), v.size(0), 3), mesh_faces, sil_camera);
+              auto h = hard.accessor<float, 3>();
+              for (int y = 0; y < sil_h; ++y) {
+                for (int x = 0; x < sil_w; ++x) h[b][y][x] = mask.at(x, y)[0] > 0 ? 1.0f : 0.0f;
+              }
+            }
+          }
+          terms[1] = o.silhouette_weight * silhouette_mismatch(alpha, hard, obs.silhouettes.index_select(0, frames));
+        } else {
+          terms[1] = o.silhouette_weight * silhouette_bce(alpha, obs.silhouettes.index_select(0, frames));
+        }
+      }
+      if (shading) {
+        ScopedTimer timer(result.timings, "term shading");
+        terms[10] = o.shading_weight * shading_loss(lambert, obs.intensity.index_select(0, frames),
+                                                    obs.silhouettes.index_select(0, frames), o.shading);
+      }
+      if (!warming_up && features && o.feature_weight > 0) {
+        ScopedTimer timer(result.timings, "term features");
+        terms[2] = o.feature_weight * features(frames, s.mesh);
+      }
+      torch::Tensor joints;  // (B,24,3), for both temporal terms
+      if (o.temporal_weight > 0 || o.acceleration_weight > 0) joints = s.points.smpl;
+      if (o.temporal_weight > 0) {
+        ScopedTimer timer(result.timings, "term temporal");
+        terms[3] = o.temporal_weight * (temporal_difference(s.translation) + temporal_difference(s.rotation) +
+                                        temporal_difference(s.pose) + temporal_difference(joints));
+      }
+      if (o.acceleration_weight > 0) {
+        ScopedTimer timer(result.timings, "term acceleration");
+        // Second differences per (1/30 s)^2, so that a weight means the same physical
+        // acceleration at any frame rate; the loss squares them.
+        const double per_30fps_squared = std::pow(obs.fps / 30.0, 4);
+        terms[11] = o.acceleration_weight * per_30fps_squared *
+                    (temporal_acceleration(joints) + temporal_acceleration(s.translation));
+      }
+      if (o.bending_weight > 0) {
+        ScopedTimer timer(result.timings, "term bending");
+        terms[4] = o.bending_weight * body::extreme_bending_loss(limits, s.pose).mean();
+      }
+      if (o.pose_weight > 0) {
+        ScopedTimer timer(result.timings, "term pose prior");
+        terms[5] = o.pose_weight * (prior ? prior->encode(s.pose.index_select(1, prior_joints)).first.pow(2).sum(-1).mean()
+                                          : (s.pose - deform.pose0()).pow(2).sum({1, 2}).mean());
+      }
+      if (o.limit_weight > 0 || o.twist_weight > 0) {
+        ScopedTimer timer(result.timings, "term limits");
+        terms[8] = o.limit_weight * body::joint_limit_loss(limits, s.pose).mean();
+        if (o.twist_weight > 0 && twist_defined) {
+          terms[8] = terms[8] + o.twist_weight * body::torso_twist_loss(s.points.smpl, kMaxTorsoTwistDeg * M_PI / 180.0).mean();
+        }
+      }
+      if (floor_joints.defined()) {
+        ScopedTimer timer(result.timings, "term floor");
+        terms[14] = o.floor_weight * floor_penetration(s.points.smpl.index_select(1, floor_joints), floor_height, body_height,
+                                                       o.floor_tolerance);
+      }
+      if (arap && !warming_up) {
+        ScopedTimer timer(result.timings, "term arap");
+        terms[6] = o.arap_weight * (*arap)(s.mesh);
+      }
+      if (offsets.defined() && o.offset_weight > 0) {
+        terms[7] = o.offset_weight * offsets.index_select(0, frames).pow(2).sum(-1).mean();
+      }
+      torch::Tensor loss = torch::zeros({});
+      for (const auto& t : terms) {
+        if (t.defined()) loss = loss + t;
+      }
+      {
+        ScopedTimer timer(result.timings, warming_up ? "backward + step (warm-up)" : "backward + step");
+        adam.zero_grad();
+        loss.backward();
+        adam.step();
+      }
+      const double value = loss.item<double>();
+      if (!std::isfinite(value)) fail(ErrorCode::kInternal, kStage, "", "the loss became {} at iteration {}", value, it);
+      ++steps;
+      const int done = it + 1;
+      if (done % o.log_every == 0 || done == total_iterations) {
+        TrackingLogEntry e;
+        e.iteration = done;
+        e.total = value;
+        for (int k = 0; k < kTermCount; ++k) e.terms.emplace_back(kTerms[k], terms[k].defined() ? terms[k].item<double>() : 0.0);
+        std::string line;
+        for (const auto& [name, v] : e.terms) {
+          if (v != 0) line += fmt::format(" {} {:.3e}", name, v);
+        }
+        spdlog::debug("tracking {}: loss {:.4e};{}", done, value, line);
+        result.log.push_back(e);
+        progress.set_status(fmt::format("loss {:.4f}", value));
+      }
+      progress.set(done);
+      if (!warming_up) window_sum += value;  // convergence is judged on the full fit alone
+      if (!warming_up && o.converge_window > 0 && (done - warmup) % o.converge_window == 0) {
+        const double mean = window_sum / o.converge_window;
+        window_sum = 0;
+        const bool converged = previous_window > 0 && (previous_window - mean) < 1e-3 * previous_window;
+        previous_window = mean;
+        if (converged) {
+          result.converged = true;
+          it = done;
+          if (o.checkpoint_every > 0 && done % o.checkpoint_every == 0) save_checkpoint(done);
+          break;
+        }
+      }
+      if (o.checkpoint_every > 0 && done % o.checkpoint_every == 0) save_checkpoint(done);
     }
-    if (o.checkpoint_every > 0 && done % o.checkpoint_every == 0) save_checkpoint(done);
+    if (result.interrupted) break;
+    // The divergence guard after the full fit.
+    LandmarkFit fit;
+    {
+      ScopedTimer timer(result.timings, "divergence guard");
+      fit = fit_of_trajectory();
+    }
+    const double share = fit.measured > 0 ? static_cast<double>(fit.poor.size()) / fit.measured : 0.0;
+    if (share <= o.refit_fraction) break;
+    const double px = obs.camera.height;
+    if (refits_done < o.refits) {
+      if (share < kept.share) {
+        torch::NoGradGuard no_grad;
+        kept.share = share;
+        kept.parameters.clear();
+        for (const torch::Tensor& p : trajectory->parameters()) kept.parameters.push_back(p.detach().clone());
+        kept.offsets = offsets.defined() ? offsets.detach().clone() : torch::Tensor();
+        kept.log = result.log;
+        kept.iterations = it;
+        kept.restarts = attempt;
+        kept.converged = result.converged;
+      }
+      ++refits_done;
+      attempt = 0;
+      best_share = 2;
+      best_parameters.clear();
+      spdlog::warn("tracking: the full fit went wrong ({} of {} frames' landmarks more than {:.0f} px from the body's at "
+                   "its end: frames {}); starting the whole fit again from a fresh initialisation (seed {}; refit {} of at "
+                   "most {})",
+                   fit.poor.size(), fit.measured, o.poor_fit_threshold * px, frame_runs(fit.poor), start_seed(), refits_done,
+                   o.refits);
+      initialise_again(start_seed());
+      result.log.clear();
+      result.converged = false;
+      previous_window = -1;
+      window_sum = 0;
+      it = 0;
+      progress.set(0);
+      save_checkpoint(0);
+      continue;
+    }
+    if (kept.share <= share) {  // the first fit with the fewest
+      set_trajectory(kept.parameters);
+      if (offsets.defined()) {
+        torch::NoGradGuard no_grad;
+        offsets.copy_(kept.offsets);
+      }
+      result.log = kept.log;
+      it = kept.iterations;
+      attempt = kept.restarts;
+      result.converged = kept.converged;
+    }
+    if (o.refits > 0) {
+      spdlog::warn("tracking: every full fit went wrong ({} fits); the first with the fewest poorly fit frames "
+                   "({:.0f}% of the frames) is returned",
+                   refits_done + 1, 100 * std::min(share, kept.share));
+    }
+    break;
   }
   result.iterations = it;
+  result.refits = refits_done;
   if (!result.interrupted) {
     progress.finish();
     save_checkpoint(it);

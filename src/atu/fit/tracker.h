@@ -167,9 +167,18 @@ struct TrackerOptions {
   // has gone wrong (it rarely recovers: MakeHuman's walk, its mirrored frames left as BlazePose
   // read them, turned the body 100 degrees off the truth during the warm-up and ended at MPJPE
   // 0.19 m; README, Tracking); the warm-up then starts again from a fresh initialisation and
-  // batch order (seed + 1, + 2, ...), at most `restarts` times, and the best attempt goes on.
+  // batch order, at most `restarts` times, and the best attempt goes on.
   double diverged_fraction = 0.25;
   int restarts = 2;
+  // At the end of the fit, more than refit_fraction of the frames poorly fit means the full fit
+  // went wrong after a sound warm-up (MakeHuman's walk at seed 1 left 7 of 150 frames poorly fit
+  // after its warm-up and its last 53 at the end, MPJPE 0.119 m; sound runs of the benchmark end
+  // with at most 7); the whole fit, warm-up included, then starts again from a fresh
+  // initialisation and batch order, at most `refits` times, and the fit with the fewest poorly
+  // fit frames is returned. Every fresh start k draws with seed + 1000 k, so that the starts of
+  // seed 0 are not those of seed 1.
+  double refit_fraction = 0.1;
+  int refits = 1;
   int converge_window = 200;      // stop when the mean loss of a window improves < 0.1%; 0: never
   int log_every = 50;
   int checkpoint_every = 200;
@@ -197,14 +206,15 @@ struct TrackingResult {
   torch::Tensor mesh_vertices;    // (T,V,3) the deformed input, normalised frame
   std::vector<TrackingLogEntry> log;
   TimingTable timings;            // per loss term and per stage
-  int iterations = 0;             // done in total (including before a resume)
+  int iterations = 0;             // done by the fit returned (including before a resume)
   int resumed_at = -1;            // the checkpoint's iteration, -1 when started fresh
   bool converged = false;
   double landmark_bias_px = 0;    // the largest frame-0 landmark bias removed
   // The output's landmark fit (every frame; the divergence guard's measure), and the warm-up's
   // (of the attempt kept; measured = 0 without a warm-up or when resumed past it).
   LandmarkFit landmark_fit, warmup_fit;
-  int restarts = 0;               // warm-ups started again by the divergence guard
+  int restarts = 0;               // warm-ups started again by the divergence guard (in the fit returned)
+  int refits = 0;                 // whole fits started again by the divergence guard
   bool interrupted = false;       // stop_after reached
 };
 

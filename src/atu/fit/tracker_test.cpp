@@ -375,21 +375,26 @@ TEST(Tracker, LandmarkWarmupMovesTheBodyWithoutRenderingAndResumesAcrossItsEnd) 
   expect_resume_ends_like_the_whole_run(*s, o, "tracker_warmup_resume", 18, 10);  // the checkpoint at 10 is inside the warm-up
 }
 
+// Frames [first, last) get landmarks no body can meet: points strewn over the image (96x160).
+void strew_landmarks(Sequence& s, int first, int last) {
+  for (int t = first; t < last; ++t) {
+    for (int k = 0; k < 33; ++k) {
+      s.obs.landmarks[t][k][0] = static_cast<float>((k * 37 + t * 11) % 96);
+      s.obs.landmarks[t][k][1] = static_cast<float>((k * 53 + t * 29) % 160);
+    }
+  }
+}
+
 TEST(Tracker, AWarmupThatGoesWrongStartsAgainAndTheOutputSaysWhichFramesArePoorlyFit) {
   auto s = make_sequence();
   if (!s) GTEST_SKIP() << "assimp-testmodels not installed";
-  // Frames 4-7 get landmarks no body can meet (points strewn over the image): half the frames
-  // stay poorly fit whatever the start, so every warm-up "goes wrong".
-  for (int t = 4; t < 8; ++t) {
-    for (int k = 0; k < 33; ++k) {
-      s->obs.landmarks[t][k][0] = static_cast<float>((k * 37 + t * 11) % 96);
-      s->obs.landmarks[t][k][1] = static_cast<float>((k * 53 + t * 29) % 160);
-    }
-  }
+  // Half the frames stay poorly fit whatever the start, so every warm-up "goes wrong".
+  strew_landmarks(*s, 4, 8);
   TrackerOptions o = quick_options();
   o.warmup_epochs = 15;  // 15 iterations per warm-up
   o.iterations = 5;
   o.restarts = 2;
+  o.refits = 0;  // the whole fit's own guard: the next test
   const TrackingResult r = track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, s->obs, nullptr, o);
   EXPECT_EQ(r.restarts, 2);
   EXPECT_EQ(r.iterations, 20);
@@ -410,6 +415,39 @@ TEST(Tracker, AWarmupThatGoesWrongStartsAgainAndTheOutputSaysWhichFramesArePoorl
   o.restarts = 2;
   o.checkpoint_every = 10;
   expect_resume_ends_like_the_whole_run(*s, o, "tracker_restart_resume", 37, 10);
+}
+
+TEST(Tracker, AFullFitThatEndsPoorlyFitStartsAgainAndTheFirstWithTheFewestPoorFramesIsReturned) {
+  auto s = make_sequence();
+  if (!s) GTEST_SKIP() << "assimp-testmodels not installed";
+  // Half the frames stay poorly fit whatever the start, here at the end of every full fit (the
+  // warm-up's guard is off).
+  strew_landmarks(*s, 4, 8);
+  TrackerOptions o = quick_options();
+  o.warmup_epochs = 15;
+  o.iterations = 5;
+  o.restarts = 0;
+  o.refits = 0;
+  const TrackingResult first = track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, s->obs, nullptr, o);
+  EXPECT_EQ(first.refits, 0);  // without refits it only says so
+  for (int t = 4; t < 8; ++t) {
+    EXPECT_NE(std::find(first.landmark_fit.poor.begin(), first.landmark_fit.poor.end(), t), first.landmark_fit.poor.end()) << t;
+  }
+  o.refits = 2;
+  const TrackingResult r = track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, s->obs, nullptr, o);
+  EXPECT_EQ(r.refits, 2);
+  EXPECT_EQ(r.restarts, 0);
+  EXPECT_EQ(r.iterations, 20);
+  EXPECT_EQ(r.log.size(), 2u);  // the returned fit's: iterations 10 and 20
+  EXPECT_EQ(r.landmark_fit.poor, first.landmark_fit.poor);
+  EXPECT_TRUE(torch::isfinite(r.mesh_vertices).all().item<bool>());
+  // All three fits leave frames 4-7 poorly fit, so the first is returned as it was.
+  EXPECT_TRUE(torch::allclose(r.mesh_vertices, first.mesh_vertices, 1e-5, 1e-6))
+      << (r.mesh_vertices - first.mesh_vertices).abs().max().item<double>();
+  // Killed in the third fit (20 + 20 + 13 steps; its checkpoint at 10 holds the refits done and
+  // the fit kept) and resumed: as if never stopped.
+  o.checkpoint_every = 10;
+  expect_resume_ends_like_the_whole_run(*s, o, "tracker_refit_resume", 53, 10);
 }
 
 TEST(Tracker, FramesWithoutAPersonDropTheirLandmarksWithoutNaN) {

@@ -125,6 +125,7 @@ void write_tracking(const std::filesystem::path& dir, const InputMesh& input, co
                                  {"landmark_fit", landmark_fit_json(r.landmark_fit, tracked.camera.height)},
                                  {"warmup_landmark_fit", landmark_fit_json(r.warmup_fit, tracked.camera.height)},
                                  {"restarts", r.restarts},
+                                 {"refits", r.refits},
                                  {"timings", timings},
                                  {"log", log}};
   write_file_atomic(dir / "tracking.json", report.dump(2) + "\n", "tracking");
