@@ -334,6 +334,7 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
     std::vector<torch::Tensor> parameters;
     torch::Tensor offsets;
     std::vector<TrackingLogEntry> log;
+    LandmarkFit warmup_fit;  // not in the checkpoint, as the warm-up's own is not
     int iterations = 0, restarts = 0;
     bool converged = false;
   } kept;
@@ -672,6 +673,7 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
         for (const torch::Tensor& p : trajectory->parameters()) kept.parameters.push_back(p.detach().clone());
         kept.offsets = offsets.defined() ? offsets.detach().clone() : torch::Tensor();
         kept.log = result.log;
+        kept.warmup_fit = result.warmup_fit;
         kept.iterations = it;
         kept.restarts = attempt;
         kept.converged = result.converged;
@@ -687,6 +689,7 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
                    o.refits);
       initialise_again(start_seed());
       result.log.clear();
+      result.warmup_fit = {};
       result.converged = false;
       previous_window = -1;
       window_sum = 0;
@@ -702,6 +705,7 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
         offsets.copy_(kept.offsets);
       }
       result.log = kept.log;
+      result.warmup_fit = kept.warmup_fit;
       it = kept.iterations;
       attempt = kept.restarts;
       result.converged = kept.converged;

@@ -440,6 +440,8 @@ TEST(Tracker, AFullFitThatEndsPoorlyFitStartsAgainAndTheFirstWithTheFewestPoorFr
   EXPECT_EQ(r.iterations, 20);
   EXPECT_EQ(r.log.size(), 2u);  // the returned fit's: iterations 10 and 20
   EXPECT_EQ(r.landmark_fit.poor, first.landmark_fit.poor);
+  EXPECT_EQ(r.warmup_fit.measured, 8);  // the returned fit's warm-up
+  EXPECT_EQ(r.warmup_fit.poor, first.warmup_fit.poor);
   EXPECT_TRUE(torch::isfinite(r.mesh_vertices).all().item<bool>());
   // All three fits leave frames 4-7 poorly fit, so the first is returned as it was.
   EXPECT_TRUE(torch::allclose(r.mesh_vertices, first.mesh_vertices, 1e-5, 1e-6))
