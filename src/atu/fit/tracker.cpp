@@ -353,7 +353,7 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
       fail(ErrorCode::kBadValue, kStage, o.checkpoint.string(), "the checkpoint was written by another version of atu (its "
            "log has {} terms, this one {}): remove it or run without --resume", log.dim() == 2 ? log.size(1) - 2 : -1, kTermCount);
     }
-    if (meta.size(0) < 4 || meta.size(0) > 8 || meta[1].item<int64_t>() != T) {
+    if (meta.size(0) < 4 || meta.size(0) > 9 || meta[1].item<int64_t>() != T) {
       fail(ErrorCode::kBadValue, kStage, o.checkpoint.string(), "the checkpoint is for {} frames, the video has {}",
            meta.size(0) > 1 ? meta[1].item<int64_t>() : -1, T);
     }
@@ -378,6 +378,8 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
     }
     if (meta.size(0) >= 7) refits_done = static_cast<int>(meta[6].item<double>());
     if (meta.size(0) >= 8) kept.share = meta[7].item<double>();
+    // A fit that had converged goes on to the guard, not to more iterations.
+    if (meta.size(0) >= 9) result.converged = meta[8].item<double>() > 0;
     if (kept.share <= 1) {
       for (size_t k = 0; k < trajectory->parameters().size(); ++k) {
         torch::Tensor p;
@@ -405,7 +407,7 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
     adam.save(archive);
     archive.write("meta", torch::tensor({static_cast<double>(iteration), static_cast<double>(T), previous_window, window_sum,
                                          static_cast<double>(attempt), best_share, static_cast<double>(refits_done),
-                                         kept.share},
+                                         kept.share, result.converged ? 1.0 : 0.0},
                                         torch::kFloat64));
     for (size_t k = 0; k < best_parameters.size(); ++k) archive.write(fmt::format("best_parameter_{}", k), best_parameters[k]);
     if (kept.share <= 1) {
@@ -434,7 +436,7 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
   progress.set(start);
   int it = start, steps = 0;
   for (;;) {  // a whole fit, and again when the guard starts it over
-    for (; it < total_iterations; ++it) {
+    for (; !result.converged && it < total_iterations; ++it) {
       if (o.stop_after >= 0 && steps >= o.stop_after) {
         result.interrupted = true;
         break;

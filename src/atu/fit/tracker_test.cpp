@@ -338,6 +338,28 @@ TEST(Tracker, ResumedRunEndsLikeAnUninterruptedOne) {
   expect_resume_ends_like_the_whole_run(*s, o, "tracker_resume", 25, 20);  // killed at 25: the last checkpoint is at 20
 }
 
+TEST(Tracker, ResumingAFitThatConvergedReturnsItWithoutIteratingFurther) {
+  auto s = make_sequence();
+  if (!s) GTEST_SKIP() << "assimp-testmodels not installed";
+  TrackerOptions o = quick_options();
+  o.iterations = 400;
+  o.converge_window = 10;
+  o.checkpoint_every = 10;
+  o.checkpoint = atu::testing::fresh_temp_dir("tracker_converged_resume") / "a.pt";
+  const TrackingResult whole = track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, s->obs, nullptr, o);
+  ASSERT_TRUE(whole.converged) << "the test needs a fit that converges before " << o.iterations << " iterations";
+  ASSERT_LT(whole.iterations, o.iterations);
+  // Resumed from the finished run's checkpoint (a run killed while writing its output).
+  o.resume = true;
+  const TrackingResult resumed = track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, s->obs, nullptr, o);
+  EXPECT_EQ(resumed.resumed_at, whole.iterations);
+  EXPECT_TRUE(resumed.converged);
+  EXPECT_EQ(resumed.iterations, whole.iterations);
+  EXPECT_EQ(resumed.log.size(), whole.log.size());
+  EXPECT_TRUE(torch::equal(resumed.mesh_vertices, whole.mesh_vertices))
+      << (resumed.mesh_vertices - whole.mesh_vertices).abs().max().item<double>();
+}
+
 TEST(Tracker, LandmarkWarmupMovesTheBodyWithoutRenderingAndResumesAcrossItsEnd) {
   auto s = make_sequence();
   if (!s) GTEST_SKIP() << "assimp-testmodels not installed";
