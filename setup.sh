@@ -98,14 +98,18 @@ if [ "$build" -eq 1 ]; then
   cmake --preset release >/dev/null
   cmake --build --preset release
   echo "setup.sh: built build/release/atu"
-  # The open pose prior for the default body, trained once (about 2 minutes on 2 cores) on
-  # Debian's CMU clips less the tracking benchmark's windows (so the benchmark scores motion
-  # the prior has not seen); the commands that fit a body use it unless given --prior.
+  # The open pose prior for the default body, trained once (about 2 minutes) on Debian's CMU
+  # clips less the tracking benchmark's windows (so the benchmark scores motion the prior has
+  # not seen); the commands that fit a body use it unless given --prior. One thread, because
+  # the sums of a threaded training differ with the core count, and so would every machine's
+  # prior and benchmark numbers (two threads gave a held-out 90th percentile of 16.31 degrees
+  # against one thread's 15.75).
   prior="$data_dir/models/pose-prior-default-v2.npz"
   if [ ! -f "$prior" ]; then
     echo "setup.sh: training the pose prior for the default body into $prior"
     mkdir -p "$(dirname "$prior")"
-    if build/release/atu prior train --model default --hold-out benchmark -o "$prior.partial.npz" --json "$prior.json"; then
+    if build/release/atu --threads 1 prior train --model default --hold-out benchmark -o "$prior.partial.npz" \
+      --json "$prior.json"; then
       mv "$prior.partial.npz" "$prior"
     else
       echo "setup.sh: warning: training the pose prior failed; atu runs without one unless given --prior" >&2

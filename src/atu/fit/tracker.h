@@ -21,7 +21,8 @@
 // The trajectory's output is smoothed along time before it is returned (not in the paper).
 // Every term is logged and timed; a checkpoint (parameters, Adam's state, the log) is written
 // every N iterations and a run resumes from it; batches are drawn from the iteration number,
-// so a resumed run repeats an uninterrupted one.
+// so a resumed run repeats an uninterrupted one (and a fit that had converged is not iterated
+// further).
 #pragma once
 
 #include <filesystem>
