@@ -344,11 +344,20 @@ TrackingBenchmarkResult run_tracking_benchmark(const std::vector<TrackingSequenc
                    "CMU's clips), so it may have seen this motion", sequences[s].name);
     }
   }
-  for (const auto& [model_name, prior] : options.priors) {  // a misspelt model would silently get none
+  // A misspelt model would silently leave its sequences without a prior, so a name that is no body
+  // model is refused; a real model that this set does not use (one flag set serving several
+  // sequence files) is only said.
+  for (const auto& [model_name, prior] : options.priors) {
     const bool used = model_name.empty() || std::any_of(sequences.begin(), sequences.end(), [&](const TrackingSequence& s) {
                         return s.model == model_name;
                       });
-    if (!used) fail(ErrorCode::kBadValue, kStage, "", "a prior is given for model '{}', which no sequence uses", model_name);
+    if (used) continue;
+    if (!body::is_body_model_spec(model_name)) {
+      fail(ErrorCode::kBadValue, kStage, "", "a prior is given for model '{}', which is no body model and no sequence uses",
+           model_name);
+    }
+    spdlog::warn("bench tracking: the prior given for model '{}' is not used: no sequence of this set is of that model",
+                 model_name);
   }
   vision::BlazePoseOptions video_pose_options;
   video_pose_options.model = options.landmark_model;
