@@ -103,16 +103,19 @@ if [ "$build" -eq 1 ]; then
   # not seen); the commands that fit a body use it unless given --prior. One thread, because
   # the sums of a threaded training differ with the core count, and so would every machine's
   # prior and benchmark numbers (two threads gave a held-out 90th percentile of 16.31 degrees
-  # against one thread's 15.75).
+  # against one thread's 15.75). A prior whose record does not say one thread (an older setup
+  # trained with every core and did not record it) is trained again.
   prior="$data_dir/models/pose-prior-default-v2.npz"
-  if [ ! -f "$prior" ]; then
+  if [ ! -f "$prior" ] || ! grep -Eq '"threads": 1,?$' "$prior.json" 2>/dev/null; then
+    if [ -f "$prior" ]; then echo "setup.sh: $prior does not record a one-thread training; training it again"; fi
     echo "setup.sh: training the pose prior for the default body into $prior"
     mkdir -p "$(dirname "$prior")"
     if build/release/atu --threads 1 prior train --model default --hold-out benchmark -o "$prior.partial.npz" \
       --json "$prior.json"; then
       mv "$prior.partial.npz" "$prior"
     else
-      echo "setup.sh: warning: training the pose prior failed; atu runs without one unless given --prior" >&2
+      echo "setup.sh: warning: training the pose prior failed; atu runs with the one before, if any, else without" \
+        "unless given --prior" >&2
     fi
   fi
 fi

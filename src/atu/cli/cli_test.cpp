@@ -584,22 +584,27 @@ TEST(Cli, BenchTrackingRunsATinySequenceAndSavesItsTracks) {
                             "--width 96 --height 160 ";
   const CommandResult misspelt = run_atu(bench + "--prior makehumen=" + prior, dir);
   EXPECT_NE(misspelt.status, 0);
-  EXPECT_NE(last_line(misspelt.err).find("'makehumen', which no sequence uses"), std::string::npos) << misspelt.err;
-  const CommandResult r = run_atu(bench + "--prior default=" + prior + " --methods atu --methods no_shading --json " +
+  EXPECT_NE(last_line(misspelt.err).find("'makehumen', which is no body model and no sequence uses"), std::string::npos)
+      << misspelt.err;
+  // A real model this set does not use (one flag set for several sequence files) is only said.
+  const CommandResult r = run_atu(bench + "--prior default=" + prior + " --prior makehuman=" + prior + " --methods atu --methods no_shading --json " +
                                       (dir / "b.json").string() + " --save-tracks " + (dir / "tracks").string(), dir);
   ASSERT_EQ(r.status, 0) << r.err;
   const nlohmann::json j = nlohmann::json::parse(read_file(dir / "b.json", "test"));
   EXPECT_EQ(j["priors"]["default"], prior);
+  EXPECT_FALSE(j["priors"].contains("makehuman"));
+  EXPECT_NE(r.err.find("the prior given for model 'makehuman' is not used"), std::string::npos) << r.err;
   // That prior trained on the sequence's 5 s (frames 30..179 of the clip's first 80%): said.
   EXPECT_EQ(j["sequences"][0]["prior_frames_seen"], 150);
   EXPECT_NE(r.err.find("trained on 150 of the frames"), std::string::npos) << r.err;
   // One trained with the sequences held out has seen none of them.
-  const CommandResult held = run_atu("prior train --bvh " + (testing::assimp_models_dir() / "BVH" / "01_01.bvh").string() +
+  const CommandResult held = run_atu("--threads 1 prior train --bvh " + (testing::assimp_models_dir() / "BVH" / "01_01.bvh").string() +
                                          " --hold-out " + (dir / "seq.json").string() + " --steps 5 --neurons 32 -o " +
                                          (dir / "held.npz").string() + " --json " + (dir / "held.json").string(), dir);
   ASSERT_EQ(held.status, 0) << held.err;
   const nlohmann::json held_json = nlohmann::json::parse(read_file(dir / "held.json", "test"));
   EXPECT_EQ(held_json["clips"][0]["excluded_frames"], 150);
+  EXPECT_EQ(held_json["threads"], 1);  // the sums' order, which setup.sh checks its installed prior by
   // The file records the windows: its evaluation holds them out as its training did.
   const CommandResult held_eval = run_atu("prior eval " + (dir / "held.npz").string() + " --bvh " +
                                               (testing::assimp_models_dir() / "BVH" / "01_01.bvh").string(), dir);

@@ -7,6 +7,7 @@
 #include "atu/cli/command.h"
 #include "atu/core/error.h"
 #include "atu/core/log.h"
+#include "atu/core/parallel.h"
 #include "atu/eval/tracking_benchmark.h"
 #include "atu/io/bvh.h"
 
@@ -123,12 +124,15 @@ void add_prior_commands(CLI::App& app, Commands& commands) {
     if (!data_options.excluded.empty()) p.metadata["excluded_windows"] = body::format_clip_windows(data_options.excluded);
     p.metadata["seed"] = std::to_string(t->training.seed);
     p.metadata["steps"] = std::to_string(t->training.steps);
+    // A threaded training sums in another order, so the same data and seed give another prior.
+    p.metadata["threads"] = std::to_string(num_threads());
     p.metadata["heldout_error_deg"] = fmt::format("{:.3f}", heldout.reconstruction_error_deg);
     body::save_pose_prior(t->output, p);
     spdlog::info("wrote {}", t->output);
     if (!t->json.empty()) {
       emit_json(nlohmann::json{{"model", model.name}, {"clips", clip_json}, {"seed", t->training.seed},
-                               {"steps", t->training.steps}, {"training", evaluation_json(train_eval)},
+                               {"steps", t->training.steps}, {"threads", num_threads()},
+                               {"training", evaluation_json(train_eval)},
                                {"heldout", evaluation_json(heldout)}}
                     .dump(2),
                 t->json);
