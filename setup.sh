@@ -110,9 +110,12 @@ if [ "$build" -eq 1 ]; then
     if [ -f "$prior" ]; then echo "setup.sh: $prior does not record a one-thread training; training it again"; fi
     echo "setup.sh: training the pose prior for the default body into $prior"
     mkdir -p "$(dirname "$prior")"
+    # The summary is moved in after the prior, so a summary saying one thread never sits beside
+    # an older prior.
     if build/release/atu --threads 1 prior train --model default --hold-out benchmark -o "$prior.partial.npz" \
-      --json "$prior.json"; then
+      --json "$prior.partial.json"; then
       mv "$prior.partial.npz" "$prior"
+      mv "$prior.partial.json" "$prior.json"
     else
       echo "setup.sh: warning: training the pose prior failed; atu runs with the one before, if any, else without" \
         "unless given --prior" >&2

@@ -1,6 +1,5 @@
 // `atu track`: video tracking and motion transfer onto a registered mesh; `atu bench
 // tracking`: the paper's tracking benchmark on reference-generator videos.
-#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 
@@ -179,9 +178,7 @@ void add_track_commands(CLI::App& app, Commands& commands) {
       }
       priors.push_back(std::make_unique<body::PosePrior>(body::load_pose_prior(path)));
       b->bench.priors[model] = priors.back().get();
-      const bool serves = model.empty() || std::any_of(sequences.begin(), sequences.end(),
-                                                        [&](const eval::TrackingSequence& s) { return s.model == model; });
-      if (serves) prior_json[model.empty() ? "*" : model] = path;  // a model no sequence uses is left out (warned)
+      if (eval::prior_serves(sequences, model)) prior_json[model.empty() ? "*" : model] = path;  // a model no sequence uses is left out (warned)
     }
     vision::BlazePose pose;
     const eval::TrackingBenchmarkResult r = eval::run_tracking_benchmark(sequences, pose, b->bench);

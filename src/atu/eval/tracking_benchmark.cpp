@@ -73,6 +73,11 @@ std::vector<TrackingSequence> load_tracking_sequences(const std::filesystem::pat
   return parse_tracking_sequences(read_file(file, kStage), file.string());
 }
 
+bool prior_serves(const std::vector<TrackingSequence>& sequences, const std::string& model) {
+  return model.empty() ||
+         std::any_of(sequences.begin(), sequences.end(), [&](const TrackingSequence& s) { return s.model == model; });
+}
+
 std::vector<body::ClipWindow> sequence_windows(const std::vector<TrackingSequence>& sequences) {
   std::vector<body::ClipWindow> windows;
   for (const TrackingSequence& s : sequences) {
@@ -348,10 +353,7 @@ TrackingBenchmarkResult run_tracking_benchmark(const std::vector<TrackingSequenc
   // model is refused; a real model that this set does not use (one flag set serving several
   // sequence files) is only said.
   for (const auto& [model_name, prior] : options.priors) {
-    const bool used = model_name.empty() || std::any_of(sequences.begin(), sequences.end(), [&](const TrackingSequence& s) {
-                        return s.model == model_name;
-                      });
-    if (used) continue;
+    if (prior_serves(sequences, model_name)) continue;
     if (!body::is_body_model_spec(model_name)) {
       fail(ErrorCode::kBadValue, kStage, "", "a prior is given for model '{}', which is no body model and no sequence uses",
            model_name);

@@ -47,6 +47,8 @@ std::vector<TrackingSequence> parse_tracking_sequences(const std::string& json_t
 std::vector<TrackingSequence> load_tracking_sequences(const std::filesystem::path& file);
 // The stretch of its clip each sequence shows, for priors that must not train on it.
 std::vector<body::ClipWindow> sequence_windows(const std::vector<TrackingSequence>& sequences);
+// Whether a prior given for `model` serves any of the sequences ("" serves every model).
+bool prior_serves(const std::vector<TrackingSequence>& sequences, const std::string& model);
 
 struct TrackingBenchmarkOptions {
   std::vector<std::string> methods = {"atu", "per_frame", "per_frame_smoothed"};
