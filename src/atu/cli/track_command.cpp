@@ -51,7 +51,7 @@ void add_tracker_options(CLI::App* sub, fit::TrackerOptions& t) {
   sub->add_option("--floor-tolerance", t.floor_tolerance, "Body heights the feet may sink below that floor unpenalised")->check(CLI::Range(0.0, 1.0))->capture_default_str();
   sub->add_option("--arap-weight", t.arap_weight, "Weight of ARAP on the deformed mesh (with offsets)")->capture_default_str();
   sub->add_flag("--offsets,!--no-offsets", t.offsets, "Per-vertex offsets on the deformed mesh, regularised by ARAP")->capture_default_str();
-  sub->add_option("--converge-window", t.converge_window, "Stop when a window's mean loss improves < 0.1% (0: never)")->capture_default_str();
+  sub->add_option("--converge-window", t.converge_window, "Stop when a window's mean loss is within 0.1% of the last window's (0: never)")->capture_default_str();
   sub->add_option("--seed", t.seed, "Random seed")->capture_default_str();
   sub->add_option("--poor-fit", t.poor_fit_threshold, "A frame whose landmarks lie more than this many image heights from the "
                   "tracked body's (median) is reported as poorly fit")->check(CLI::Range(0.0, 1.0))->capture_default_str();

@@ -168,6 +168,10 @@ void check_inputs(const body::BodyModel& model, const Binding& binding, const Ma
 
 }  // namespace
 
+bool loss_window_converged(double previous_mean, double mean, double tolerance) {
+  return std::abs(previous_mean - mean) < tolerance * std::abs(previous_mean);
+}
+
 TrackingResult track(const body::BodyModel& model, const Registration& registration, const Binding& binding,
                      const MatX3f& mesh_vertices, const MatX3i& mesh_faces, const TrackingObservations& obs,
                      const body::PosePrior* prior, const TrackerOptions& o, const FeatureTerm& features) {
@@ -646,7 +650,7 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
       if (!warming_up && o.converge_window > 0 && (done - warmup) % o.converge_window == 0) {
         const double mean = window_sum / o.converge_window;
         window_sum = 0;
-        const bool converged = previous_window > 0 && (previous_window - mean) < 1e-3 * previous_window;
+        const bool converged = previous_window > 0 && loss_window_converged(previous_window, mean);
         previous_window = mean;
         if (converged) {
           result.converged = true;

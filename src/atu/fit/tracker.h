@@ -180,7 +180,9 @@ struct TrackerOptions {
   // seed 0 are not those of seed 1.
   double refit_fraction = 0.1;
   int refits = 1;
-  int converge_window = 200;      // stop when the mean loss of a window improves < 0.1%; 0: never
+  // Stop when the mean loss of a window differs from the previous window's by less than 0.1%
+  // (loss_window_converged); 0: never.
+  int converge_window = 200;
   int log_every = 50;
   int checkpoint_every = 200;
   std::filesystem::path checkpoint;  // empty: no checkpoints
@@ -188,6 +190,11 @@ struct TrackerOptions {
   int stop_after = -1;               // testing: return after this many iterations (as if killed)
   uint64_t seed = 0;
 };
+
+// Whether a window's mean loss has settled: within `tolerance` (relative) of the previous
+// window's, up or down. A window that rose by more has not settled: on the benchmark every early
+// stop the older rule made on a rise (any rise counted) was a fit going wrong.
+bool loss_window_converged(double previous_mean, double mean, double tolerance = 1e-3);
 
 struct TrackingLogEntry {
   int iteration = 0;

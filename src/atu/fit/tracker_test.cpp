@@ -338,6 +338,16 @@ TEST(Tracker, ResumedRunEndsLikeAnUninterruptedOne) {
   expect_resume_ends_like_the_whole_run(*s, o, "tracker_resume", 25, 20);  // killed at 25: the last checkpoint is at 20
 }
 
+TEST(Tracker, AWindowHasConvergedWhenItsMeanLossMovedLessThanTheToleranceEitherWay) {
+  EXPECT_TRUE(loss_window_converged(1.0, 0.9995));   // improved by 0.05%
+  EXPECT_TRUE(loss_window_converged(1.0, 1.0005));   // rose by 0.05%: noise on a plateau
+  EXPECT_FALSE(loss_window_converged(1.0, 0.99));    // still improving
+  EXPECT_FALSE(loss_window_converged(1.0, 1.01));    // rising: a fit going wrong, not a settled one
+  EXPECT_FALSE(loss_window_converged(1.0, 1.5));
+  EXPECT_TRUE(loss_window_converged(2e-3, 2.001e-3, 1e-3));  // relative, not absolute
+  EXPECT_FALSE(loss_window_converged(2e-3, 2.01e-3, 1e-3));
+}
+
 TEST(Tracker, ResumingAFitThatConvergedReturnsItWithoutIteratingFurther) {
   auto s = make_sequence();
   if (!s) GTEST_SKIP() << "assimp-testmodels not installed";
