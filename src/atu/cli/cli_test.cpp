@@ -621,6 +621,9 @@ TEST(Cli, BenchTrackingRunsATinySequenceAndSavesItsTracks) {
     for (const char* key : {"frames_poorly_fit", "restarts", "refits"}) {
       EXPECT_GE(m["per_sequence"][0][key].get<int>(), 0) << method << " " << key;
     }
+    // How long the fit returned ran, and whether it stopped early.
+    EXPECT_GE(m["per_sequence"][0]["iterations"].get<int>(), 3) << method;
+    EXPECT_TRUE(m["per_sequence"][0]["converged"].is_boolean()) << method;
   }
   const io::NpzArchive saved = io::read_npz(dir / "tracks" / "tiny_atu.npz");
   EXPECT_EQ(saved.at("joints").shape, (std::vector<int64_t>{4, 24, 3}));

@@ -207,6 +207,10 @@ std::string TrackingBenchmarkResult::table() const {
         s += fmt::format("({} / {}: {} warm-ups and {} whole fits started again, {} frames poorly fit)\n", methods[m],
                          sequences[q].name, r.restarts, r.refits, r.frames_poorly_fit);
       }
+      if (r.converged) {
+        s += fmt::format("({} / {}: stopped as converged after {} iterations)\n", methods[m], sequences[q].name,
+                         r.iterations);
+      }
     }
   }
   return s;
@@ -234,6 +238,8 @@ nlohmann::json TrackingBenchmarkResult::to_json() const {
       r["frames_poorly_fit"] = results[m][s].frames_poorly_fit;
       r["restarts"] = results[m][s].restarts;
       r["refits"] = results[m][s].refits;
+      r["iterations"] = results[m][s].iterations;
+      r["converged"] = results[m][s].converged;
       per.push_back(r);
     }
     j["per_sequence"] = per;
@@ -267,6 +273,8 @@ nlohmann::json TrackingBenchmarkResult::to_json() const {
                      {"frames_poorly_fit", "frames whose landmark distance exceeds the guard's threshold"},
                      {"restarts", "warm-ups the divergence guard started again (in the fit returned)"},
                      {"refits", "whole fits the divergence guard started again"},
+                     {"iterations", "done by the fit returned, its warm-up's included"},
+                     {"converged", "whether the fit returned stopped early, its loss settled"},
                      {"prior_frames_seen", "frames of the sequence its prior trained on (-1: the prior does not say; "
                                            "version 2 asks for 0)"}}},
           {"sequences", seq}};
@@ -435,6 +443,8 @@ TrackingBenchmarkResult run_tracking_benchmark(const std::vector<TrackingSequenc
       msr.frames_poorly_fit = static_cast<int>(r.landmark_fit.poor.size());
       msr.restarts = r.restarts;
       msr.refits = r.refits;
+      msr.iterations = r.iterations;
+      msr.converged = r.converged;
     };
     for (size_t m = 0; m < options.methods.size(); ++m) {
       const std::string& method = options.methods[m];
@@ -459,11 +469,11 @@ TrackingBenchmarkResult run_tracking_benchmark(const std::vector<TrackingSequenc
       }
       spdlog::info("bench tracking: {} / {}: MPJPE {:.4f} m (depth {:.4f}, image plane {:.4f}, frame 0 {:.4f}), PVE {:.4f} m, "
                    "accel {:.3f} m/s^2 (the truth's own {:.2f}, the track's {:.2f}; initial MPJPE {:.4f}), {:.1f} s; "
-                   "landmarks {:.1f} px off (median frame), {} frames poorly fit, {} restarts, {} refits",
+                   "landmarks {:.1f} px off (median frame), {} frames poorly fit, {} restarts, {} refits; {} iterations{}",
                    seq.name, method, msr.errors.mpjpe, msr.errors.depth_error, msr.errors.image_plane_error,
                    msr.errors.first_frame_mpjpe, msr.errors.pve, msr.errors.accel, msr.errors.truth_accel,
                    msr.errors.tracked_accel, initial.mpjpe, msr.seconds, msr.landmark_fit * options.height,
-                   msr.frames_poorly_fit, msr.restarts, msr.refits);
+                   msr.frames_poorly_fit, msr.restarts, msr.refits, msr.iterations, msr.converged ? " (converged)" : "");
       result.results[m].push_back(msr);
     }
   }

@@ -80,6 +80,8 @@ struct MethodSequenceResult {
   int frames_poorly_fit = 0;
   int restarts = 0;
   int refits = 0;
+  int iterations = 0;      // done by the fit returned, its warm-up's included
+  bool converged = false;  // it stopped before its last iteration (fit/tracker.h)
 };
 
 struct TrackingBenchmarkResult {
