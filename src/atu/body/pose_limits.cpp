@@ -68,7 +68,8 @@ torch::Tensor hinge_flexion(const PoseLimits& limits, const torch::Tensor& pose)
 }
 
 torch::Tensor extreme_bending_loss(const PoseLimits& limits, const torch::Tensor& pose) {
-  return torch::exp(-hinge_flexion(limits, pose)).sum(1) - static_cast<double>(limits.hinge_joints.size());
+  const torch::Tensor backwards = torch::relu(-hinge_flexion(limits, pose));  // (B,H)
+  return (torch::exp(backwards) - 1 - backwards).sum(1);
 }
 
 torch::Tensor joint_limit_loss(const PoseLimits& limits, const torch::Tensor& pose) {

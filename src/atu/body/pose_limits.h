@@ -3,6 +3,13 @@
 // and knees of exp(theta_i), theta_i the bend against the joint's natural direction), and
 // per-joint rotation-angle limits.
 //
+// The bending term departs from SMPLify's form in one way: it is zero for a hinge bent the
+// natural way. SMPLify's exp(-flexion) has a gradient everywhere, so on every frame it pulled
+// each elbow and knee towards more flexion; on atu's tracking benchmark the track was better
+// without the term than with it (README, "The bending term without its pull"). Here a hinge
+// bent backwards by x costs exp(x) - 1 - x: smooth at x = 0 (it starts as x^2/2) and growing
+// as SMPLify's does.
+//
 // Model-independent: each hinge's flexion axis comes from the model's rest skeleton (the
 // forearm bends forward, +Z; the shin backwards, -Z), so it works for SMPL, MakeHuman and the
 // default body alike.
@@ -27,8 +34,9 @@ PoseLimits make_pose_limits(const BodyModelData& model);
 
 // Flexion of each hinge (B,H) in radians (negative: bent backwards), pose (B,J,3) axis-angle.
 torch::Tensor hinge_flexion(const PoseLimits& limits, const torch::Tensor& pose);
-// sum_i exp(-flexion_i) - H (zero at the rest pose, growing fast when a hinge bends the
-// wrong way): (B). Differentiable.
+// sum_i exp(x_i) - 1 - x_i with x_i = max(0, -flexion_i): zero at the rest pose and for every
+// natural bend, growing fast when a hinge bends the wrong way. (B). Differentiable, with a
+// continuous gradient.
 torch::Tensor extreme_bending_loss(const PoseLimits& limits, const torch::Tensor& pose);
 // sum_j max(0, |theta_j| - max_angle_j)^2: (B). Differentiable (away from |theta| = 0).
 torch::Tensor joint_limit_loss(const PoseLimits& limits, const torch::Tensor& pose);

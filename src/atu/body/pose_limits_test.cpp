@@ -22,8 +22,12 @@ TEST(PoseLimits, NaturalBendsAreFreeAndHyperextensionIsPenalised) {
   EXPECT_NEAR(extreme_bending_loss(limits, model.zero_pose(1)).item<float>(), 0.0f, 1e-6);
   const float natural = extreme_bending_loss(limits, bent).item<float>();
   const float backwards = extreme_bending_loss(limits, -bent).item<float>();
-  EXPECT_LT(natural, 0.0f);        // bending the right way lowers it below the rest value
-  EXPECT_NEAR(backwards, 4.0f * (std::exp(1.2f) - 1.0f), 1e-2);  // hips are not hinges
+  EXPECT_EQ(natural, 0.0f);  // bending the right way costs nothing, so the term never pulls a hinge
+  EXPECT_NEAR(backwards, 4.0f * (std::exp(1.2f) - 1.0f - 1.2f), 1e-2);  // hips are not hinges
+  // A natural bend has no gradient at all: the term does not pull it towards more flexion.
+  torch::Tensor forward = bent.clone().requires_grad_(true);
+  extreme_bending_loss(limits, forward).sum().backward();
+  EXPECT_EQ(forward.grad().abs().max().item<float>(), 0.0f);
   // The gradient of a hyperextended knee points back towards flexion.
   torch::Tensor pose = (-bent).clone().requires_grad_(true);
   extreme_bending_loss(limits, pose).sum().backward();
