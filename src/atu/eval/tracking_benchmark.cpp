@@ -151,7 +151,8 @@ fit::TrackerOptions method_options(const std::string& method, const fit::Tracker
     o.warmup_epochs = 0;  // the full fit from the registration
   } else {
     fail(ErrorCode::kBadValue, kStage, "", "unknown method '{}' (atu, per_frame, per_frame_smoothed, no_temporal, "
-         "no_acceleration, no_bending, no_pose_prior, no_world, no_world_angles, no_shading, no_filter, no_twist, no_warmup, opt_parameters)", method);
+         "no_acceleration, no_bending, no_pose_prior, no_world, no_world_angles, no_shading, no_filter, no_twist, no_warmup, "
+         "opt_parameters){}", method, method.find(',') != std::string::npos ? "; separate names with spaces, not commas" : "");
   }
   return o;
 }
@@ -330,7 +331,8 @@ TrackingBenchmarkResult run_tracking_benchmark(const std::vector<TrackingSequenc
   const auto spec_of = [&](const TrackingSequence& seq) {
     return seq.model == "makehuman" ? "makehuman:" + (options.shared_dir / "makehuman").string() : seq.model;
   };
-  // Every model and clip up front, so a bad definition fails before hours of tracking.
+  // Every method, model and clip up front, so a bad definition fails before hours of tracking.
+  for (const std::string& method : options.methods) method_options(method, options.tracker);
   for (const TrackingSequence& seq : sequences) {
     auto& slot = models[spec_of(seq)];
     if (!slot) slot = std::make_unique<body::BodyModel>(body::load_body_model(spec_of(seq)));

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "atu/body/model_spec.h"
+#include "atu/core/error.h"
 #include "atu/core/testing.h"
 #include "atu/fit/tracking_observations.h"
 #include "atu/render/project.h"
@@ -38,6 +39,26 @@ HeadingErrors hip_heading_errors(const fit::TrackingObservations& obs, const Tra
     e.degrees.push_back(std::abs(std::remainder(heading(obs.world_landmarks, t) - heading(truth, t), 2 * M_PI)) * 180 / M_PI);
   }
   return e;
+}
+
+// A misspelt method is refused before any sequence is rendered, registered or tracked: here
+// before the missing clip is even looked for.
+TEST(TrackingBenchmark, AnUnknownMethodIsRefusedBeforeAnyWork) {
+  if (!fs::exists(vision::models_dir() / "pose_landmark_full.tflite")) GTEST_SKIP() << "BlazePose models not installed (run ./setup.sh)";
+  TrackingSequence seq;
+  seq.name = "nowhere";
+  seq.clip = "no/such/clip.bvh";
+  TrackingBenchmarkOptions options;
+  options.methods = {"atu", "atu,per_frame"};
+  vision::BlazePose pose;
+  try {
+    run_tracking_benchmark({seq}, pose, options);
+    FAIL() << "an unknown method was accepted";
+  } catch (const atu::Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kBadValue) << e.what();
+    EXPECT_NE(e.message().find("unknown method 'atu,per_frame'"), std::string::npos) << e.what();
+    EXPECT_NE(e.message().find("not commas"), std::string::npos) << e.what();
+  }
 }
 
 // The benchmark's MakeHuman walk, which BlazePose reads mirrored for a dozen frames before
