@@ -13,6 +13,7 @@
 #include "atu/geometry/normalize.h"
 #include "atu/io/mesh_import.h"
 #include "atu/render/interpolate.h"
+#include "atu/render/project.h"
 #include "atu/render/soft_silhouette.h"
 
 namespace atu::render {
@@ -91,6 +92,42 @@ void BM_Interpolate64(benchmark::State& state) {
   }
   state.SetLabel(fmt::format("{} batch {} {}x{} C=64 threads={}", scene().name, kBatch, width, height, state.range(0)));
 }
+
+// The CPU kernel alone, one thread, by instruction set (0 scalar, 1 SSE2, 2 AVX2) and pass
+// (0 forward, 1 backward), at sigma = 3.7 px^2.
+void BM_SoftSilhouetteKernel(benchmark::State& state) {
+  configure_runtime();
+  at::set_num_threads(1);
+  const auto simd = static_cast<kernels::Simd>(state.range(0));
+  if (simd == kernels::Simd::kAvx2 && kernels::widest_simd() != kernels::Simd::kAvx2) {
+    state.SkipWithError("this CPU has no AVX2");
+    return;
+  }
+  const SoftSilhouetteOptions options;
+  const Projected p = project_vertices(scene().vertices, scene().cameras);
+  const torch::Tensor valid = p.depth > options.near;
+  const auto forward = kernels::soft_silhouette_forward_cpu(p.pixels, valid, scene().faces, kHeight, kWidth, options.sigma,
+                                                            options.epsilon, simd);
+  const torch::Tensor grad_alpha = torch::ones_like(forward[0]);
+  for (auto _ : state) {
+    if (state.range(1) == 0) {
+      const auto out = kernels::soft_silhouette_forward_cpu(p.pixels, valid, scene().faces, kHeight, kWidth, options.sigma,
+                                                            options.epsilon, simd);
+      benchmark::DoNotOptimize(out[0].data_ptr<float>());
+    } else {
+      const torch::Tensor g = kernels::soft_silhouette_backward_cpu(grad_alpha, forward[1], p.pixels, valid, scene().faces,
+                                                                    options.sigma, options.epsilon, simd);
+      benchmark::DoNotOptimize(g.data_ptr<float>());
+    }
+  }
+  static const char* const kSimd[] = {"scalar", "SSE2", "AVX2"};
+  state.SetLabel(fmt::format("{} batch {} {}x{} {} {}", scene().name, kBatch, kWidth, kHeight, kSimd[state.range(0)],
+                             state.range(1) == 0 ? "forward" : "backward"));
+}
+BENCHMARK(BM_SoftSilhouetteKernel)
+    ->ArgNames({"simd", "backward"})
+    ->ArgsProduct({{0, 1, 2}, {0, 1}})
+    ->Unit(benchmark::kMillisecond);
 
 // Second argument: sigma in tenths of a squared pixel.
 BENCHMARK(BM_SoftSilhouette)

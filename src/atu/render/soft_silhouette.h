@@ -37,14 +37,20 @@ torch::Tensor soft_silhouette_2d(const torch::Tensor& pixels, const torch::Tenso
                                  int height, int width, double sigma, double epsilon);
 
 namespace kernels {
+// The CPU kernel's instruction sets: the float32 lane code runs 8 lanes (AVX2) or 4 (SSE2);
+// float64, and CPUs with neither, the scalar loops. Results agree to float32 round-off (the
+// forward pass to the last bit between the two lane widths).
+enum class Simd { kScalar, kSse2, kAvx2 };
+Simd widest_simd();  // the widest this build and this CPU support
+
 // CPU kernel. Returns {alpha (B,H,W), keep (B,H,W) = prod(1 - p)} for the backward pass.
 std::vector<torch::Tensor> soft_silhouette_forward_cpu(const torch::Tensor& pixels, const torch::Tensor& valid,
                                                        const torch::Tensor& faces, int height, int width, double sigma,
-                                                       double epsilon);
+                                                       double epsilon, Simd simd = widest_simd());
 // Gradient with respect to pixels (B,V,2) given d loss / d alpha (B,H,W).
 torch::Tensor soft_silhouette_backward_cpu(const torch::Tensor& grad_alpha, const torch::Tensor& keep,
                                            const torch::Tensor& pixels, const torch::Tensor& valid, const torch::Tensor& faces,
-                                           double sigma, double epsilon);
+                                           double sigma, double epsilon, Simd simd = widest_simd());
 }  // namespace kernels
 
 }  // namespace atu::render

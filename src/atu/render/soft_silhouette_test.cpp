@@ -76,9 +76,62 @@ TEST(SoftSilhouette, KernelMatchesTheLibtorchReference) {
     (a * weights).sum().backward();
     (r * weights).sum().backward();
     EXPECT_LT((pix_kernel.grad() - pix_ref.grad()).abs().max().item<double>(), 1e-5);
-    // And in float32.
-    const torch::Tensor a32 = soft_silhouette_2d(p.pixels.detach().to(torch::kFloat32), valid, s.faces, h, w, 3.7, 1e-4);
+    // And in float32, through the lane code (widths 37 and 24: the last window of a row is
+    // shifted back; 24 is three AVX2 windows).
+    torch::Tensor pix32 = p.pixels.detach().to(torch::kFloat32).requires_grad_(true);
+    const torch::Tensor a32 = soft_silhouette_2d(pix32, valid, s.faces, h, w, 3.7, 1e-4);
     EXPECT_LT((a32.to(torch::kFloat64) - r.detach()).abs().max().item<double>(), 1e-5);
+    (a32 * weights.to(torch::kFloat32)).sum().backward();
+    const torch::Tensor g32 = pix32.grad().to(torch::kFloat64);
+    EXPECT_LT(((g32 - pix_ref.grad()).norm() / pix_ref.grad().norm()).item<double>(), 1e-5);
+  }
+}
+
+// A dense sphere (small faces, as a body mesh's: spans of a few lane widths) in float32.
+struct DenseScene {
+  torch::Tensor pixels, valid, faces;
+};
+
+DenseScene dense_scene(int w, int h) {
+  Scene s = sphere_scene(2, w, h, torch::kFloat32, 60, 90);
+  const Projected p = project_vertices(s.vertices, s.cameras);
+  return {p.pixels.contiguous(), p.depth > 1e-3, s.faces};
+}
+
+TEST(SoftSilhouette, EveryInstructionSetGivesTheSameSilhouette) {
+  using kernels::Simd;
+  std::vector<Simd> sets = {Simd::kScalar, Simd::kSse2};
+  if (kernels::widest_simd() == Simd::kAvx2) {
+    sets.push_back(Simd::kAvx2);
+  } else {
+    std::printf("this CPU has no AVX2: its path is not checked\n");
+  }
+  for (auto [w, h] : {std::pair{96, 160}, std::pair{61, 50}, std::pair{6, 40}, std::pair{3, 20}}) {
+    const DenseScene s = dense_scene(w, h);
+    const auto scalar = kernels::soft_silhouette_forward_cpu(s.pixels, s.valid, s.faces, h, w, 3.7, 1e-4, Simd::kScalar);
+    const torch::Tensor grad_alpha = torch::rand_like(scalar[0]);
+    const torch::Tensor scalar_grad =
+        kernels::soft_silhouette_backward_cpu(grad_alpha, scalar[1], s.pixels, s.valid, s.faces, 3.7, 1e-4, Simd::kScalar);
+    ASSERT_GT(scalar[0].max().item<float>(), 0.99f);
+    ASSERT_GT(scalar_grad.norm().item<float>(), 0.0f);
+    torch::Tensor first_lanes;
+    for (Simd simd : sets) {
+      SCOPED_TRACE(::testing::Message() << w << "x" << h << " instruction set " << static_cast<int>(simd));
+      const auto out = kernels::soft_silhouette_forward_cpu(s.pixels, s.valid, s.faces, h, w, 3.7, 1e-4, simd);
+      // The scalar loops' std::exp against the lanes' polynomial: float32 round-off.
+      EXPECT_LT((out[0] - scalar[0]).abs().max().item<float>(), 2e-6f);
+      const torch::Tensor grad =
+          kernels::soft_silhouette_backward_cpu(grad_alpha, out[1], s.pixels, s.valid, s.faces, 3.7, 1e-4, simd);
+      EXPECT_LT(((grad - scalar_grad).norm() / scalar_grad.norm()).item<float>(), 1e-5f);
+      if (simd == Simd::kScalar) continue;
+      // Both lane widths do the same arithmetic per pixel: the forward pass agrees to the bit
+      // (and the narrow images, where AVX2 falls back to SSE2 or both to scalar, trivially).
+      if (!first_lanes.defined()) {
+        first_lanes = out[0];
+      } else {
+        EXPECT_TRUE(torch::equal(out[0], first_lanes));
+      }
+    }
   }
 }
 
