@@ -172,6 +172,10 @@ bool loss_window_converged(double previous_mean, double mean, double tolerance) 
   return std::abs(previous_mean - mean) < tolerance * std::abs(previous_mean);
 }
 
+bool schedule_lets_fit_stop(int done, int iterations, double learning_rate_end) {
+  return learning_rate_end >= 1.0 || 2 * static_cast<int64_t>(done) >= iterations;
+}
+
 TrackingResult track(const body::BodyModel& model, const Registration& registration, const Binding& binding,
                      const MatX3f& mesh_vertices, const MatX3i& mesh_faces, const TrackingObservations& obs,
                      const body::PosePrior* prior, const TrackerOptions& o, const FeatureTerm& features) {
@@ -650,7 +654,8 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
       if (!warming_up && o.converge_window > 0 && (done - warmup) % o.converge_window == 0) {
         const double mean = window_sum / o.converge_window;
         window_sum = 0;
-        const bool converged = previous_window > 0 && loss_window_converged(previous_window, mean);
+        const bool converged = previous_window > 0 && loss_window_converged(previous_window, mean) &&
+                               schedule_lets_fit_stop(done - warmup, o.iterations, o.learning_rate_end);
         previous_window = mean;
         if (converged) {
           result.converged = true;

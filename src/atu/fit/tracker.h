@@ -181,7 +181,7 @@ struct TrackerOptions {
   double refit_fraction = 0.1;
   int refits = 1;
   // Stop when the mean loss of a window differs from the previous window's by less than 0.1%
-  // (loss_window_converged); 0: never.
+  // (loss_window_converged), in the full fit's second half (schedule_lets_fit_stop); 0: never.
   int converge_window = 200;
   int log_every = 50;
   int checkpoint_every = 200;
@@ -195,6 +195,13 @@ struct TrackerOptions {
 // window's, up or down. A window that rose by more has not settled: on the benchmark every early
 // stop the older rule made on a rise (any rise counted) was a fit going wrong.
 bool loss_window_converged(double previous_mean, double mean, double tolerance = 1e-3);
+
+// Whether a settled window may end the fit after `done` of the full fit's `iterations`: from
+// its second half on, once the cosine schedule has taken the learning rate at least half-way
+// down (at once where the rate does not decay, learning_rate_end >= 1). Before that a flat
+// window is Adam circling at a high rate, and a fit stopped there keeps it: on the benchmark
+// every fit that stopped in the first half had gone wrong.
+bool schedule_lets_fit_stop(int done, int iterations, double learning_rate_end);
 
 struct TrackingLogEntry {
   int iteration = 0;

@@ -348,6 +348,14 @@ TEST(Tracker, AWindowHasConvergedWhenItsMeanLossMovedLessThanTheToleranceEitherW
   EXPECT_FALSE(loss_window_converged(2e-3, 2.01e-3, 1e-3));
 }
 
+TEST(Tracker, ASettledWindowEndsTheFitOnlyInTheSchedulesSecondHalf) {
+  EXPECT_FALSE(schedule_lets_fit_stop(400, 1200, 0.1));  // MakeHuman's dance stopped here and went wrong
+  EXPECT_FALSE(schedule_lets_fit_stop(599, 1200, 0.1));
+  EXPECT_TRUE(schedule_lets_fit_stop(600, 1200, 0.1));
+  EXPECT_TRUE(schedule_lets_fit_stop(1000, 1200, 0.1));
+  EXPECT_TRUE(schedule_lets_fit_stop(200, 1200, 1.0));  // no decay: nothing to wait for
+}
+
 TEST(Tracker, ResumingAFitThatConvergedReturnsItWithoutIteratingFurther) {
   auto s = make_sequence();
   if (!s) GTEST_SKIP() << "assimp-testmodels not installed";
