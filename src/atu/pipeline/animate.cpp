@@ -22,6 +22,7 @@
 #include "atu/io/image_io.h"
 #include "atu/io/npy.h"
 #include "atu/io/video_io.h"
+#include "atu/pipeline/npz_tensor.h"
 #include "atu/pipeline/stage_manifest.h"
 #include "atu/pipeline/view.h"
 #include "atu/render/shade.h"
@@ -34,12 +35,6 @@ constexpr const char* kStage = "animate";
 
 double seconds_since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
-
-torch::Tensor tensor_of(const io::NpzArchive& npz, const std::string& key, const fs::path& path) {
-  const io::NpyArray& a = io::require(npz, key, path);
-  const std::vector<float> v = a.values<float>(path.string() + ":" + key);
-  return torch::tensor(v, torch::kFloat32).view(a.shape.empty() ? std::vector<int64_t>{} : a.shape);
 }
 
 // Everything the tracker's result depends on, as text for the stage digest.
@@ -104,11 +99,11 @@ eval::MotionErrors evaluate_against_ground_truth(const body::BodyModel& model, c
                                                  const fs::path& gt_path) {
   torch::NoGradGuard no_grad;
   const io::NpzArchive gt = io::read_npz(gt_path);
-  const torch::Tensor scale = tensor_of(gt, "normalization_scale", gt_path);
-  const torch::Tensor rotation = tensor_of(gt, "normalization_rotation", gt_path);
-  const torch::Tensor offset = tensor_of(gt, "normalization_offset", gt_path);
-  const torch::Tensor gt_vertices = tensor_of(gt, "vertices", gt_path);
-  const torch::Tensor gt_joints = tensor_of(gt, "smpl_joints", gt_path);
+  const torch::Tensor scale = read_npz_tensor(gt, "normalization_scale", gt_path, kStage);
+  const torch::Tensor rotation = read_npz_tensor(gt, "normalization_rotation", gt_path, kStage);
+  const torch::Tensor offset = read_npz_tensor(gt, "normalization_offset", gt_path, kStage);
+  const torch::Tensor gt_vertices = read_npz_tensor(gt, "vertices", gt_path, kStage);
+  const torch::Tensor gt_joints = read_npz_tensor(gt, "smpl_joints", gt_path, kStage);
   const int64_t T = std::min<int64_t>(motion.frames(), gt_joints.size(0));
   auto normalise = [&](const torch::Tensor& x) { return scale * torch::matmul(x, rotation.t()) + offset; };
   const int64_t B = T;

@@ -6,8 +6,8 @@
 #include <fmt/format.h>
 
 #include "atu/body/joint_names.h"
-#include "atu/body/rotation.h"
 #include "atu/body/retarget.h"
+#include "atu/body/rotation.h"
 #include "atu/core/atomic_file.h"
 #include "atu/core/error.h"
 #include "atu/core/log.h"
@@ -19,6 +19,7 @@
 #include "atu/io/mesh_export.h"
 #include "atu/io/npy.h"
 #include "atu/io/video_io.h"
+#include "atu/pipeline/npz_tensor.h"
 #include "atu/render/shade.h"
 
 namespace atu::pipeline {
@@ -30,18 +31,6 @@ constexpr const char* kStage = "export";
 MatX3f to_matrix(const torch::Tensor& t) {  // (N,3)
   const torch::Tensor c = t.detach().to(torch::kCPU, torch::kFloat32).contiguous();
   return Eigen::Map<const MatX3f>(c.data_ptr<float>(), c.size(0), 3);
-}
-
-std::vector<float> floats(const torch::Tensor& t) {
-  const torch::Tensor c = t.detach().to(torch::kCPU, torch::kFloat32).contiguous();
-  return std::vector<float>(c.data_ptr<float>(), c.data_ptr<float>() + c.numel());
-}
-
-torch::Tensor tensor_of(const io::NpyArray& a, const std::string& source) {
-  const std::vector<float> v = a.values<float>(source);
-  return torch::from_blob(const_cast<float*>(v.data()), {static_cast<int64_t>(v.size())}, torch::kFloat32)
-      .clone()
-      .view(a.shape.empty() ? std::vector<int64_t>{} : a.shape);
 }
 
 Eigen::Quaternionf quaternion_of(const torch::Tensor& axis_angle) {  // (3)
@@ -116,7 +105,7 @@ TrackedMotion tracked_motion(const TrackedVideo& tracked) {
 TrackedMotion load_tracked_motion(const fs::path& dir) {
   const fs::path path = dir / "tracking.npz";
   const io::NpzArchive npz = io::read_npz(path);
-  auto get = [&](const std::string& key) { return tensor_of(io::require(npz, key, path), path.string() + ":" + key); };
+  auto get = [&](const std::string& key) { return read_npz_tensor(npz, key, path, kStage); };
   TrackedMotion m;
   m.pose = get("pose");
   m.global_rotation = get("global_rotation");
@@ -242,8 +231,8 @@ nlohmann::json export_animation(const fs::path& dir, const InputMesh& input, con
       poses.select(1, 0).copy_(body::matrix_to_axis_angle(root));
       body::make_axis_angle_continuous(poses);
       const torch::Tensor trans = torch::matmul(body_motion.global_rotation, j0) + body_motion.translation - j0;
-      npz["poses"] = io::make_array({T, 3 * model.num_joints()}, floats(poses));
-      npz["trans"] = io::make_array({T, 3}, floats(trans));
+      npz["poses"] = io::make_array({T, 3 * model.num_joints()}, float_values(poses));
+      npz["trans"] = io::make_array({T, 3}, float_values(trans));
       npz["mocap_framerate"] = io::make_array({}, std::vector<double>{motion.fps});
       npz["gender"] = io::make_text("neutral");
     }

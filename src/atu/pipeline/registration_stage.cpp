@@ -8,32 +8,13 @@
 #include "atu/io/image_io.h"
 #include "atu/io/mesh_export.h"
 #include "atu/io/npy.h"
+#include "atu/pipeline/npz_tensor.h"
 #include "atu/render/shade.h"
 
 namespace atu::pipeline {
 namespace {
 
 constexpr const char* kStage = "registration";
-
-std::vector<float> floats(const torch::Tensor& t) {
-  const torch::Tensor c = t.detach().contiguous().to(torch::kFloat32);
-  return std::vector<float>(c.data_ptr<float>(), c.data_ptr<float>() + c.numel());
-}
-
-torch::Tensor tensor_of(const io::NpzArchive& npz, const std::string& key, const std::filesystem::path& path,
-                        std::vector<int64_t> shape) {
-  const io::NpyArray& a = io::require(npz, key, path);
-  std::vector<float> v = a.values<float>(path.string());
-  int64_t n = 1;
-  for (int64_t s : shape) n *= s;
-  if (static_cast<int64_t>(v.size()) != n) {
-    fail(ErrorCode::kBadFormat, kStage, path.string(), "'{}' has {} values, expected {}", key, v.size(), n);
-  }
-  for (float x : v) {
-    if (!std::isfinite(x)) fail(ErrorCode::kBadValue, kStage, path.string(), "'{}' holds NaN or Inf", key);
-  }
-  return torch::from_blob(v.data(), shape, torch::kFloat32).clone();
-}
 
 // The input shaded grey with the fitted body's silhouette tinted over it.
 Image overlay(const MatX3f& input, const MatX3i& input_faces, const MatX3f& body, const MatX3i& body_faces, float azimuth) {
@@ -116,7 +97,7 @@ RegisteredMesh register_input_mesh(const InputMesh& input, const body::BodyModel
                 {"views", total},
                 {"views_left_right_swapped", out.landmarks.views_swapped},
                 {"scale", r.scale},
-                {"betas", floats(r.betas)},
+                {"betas", float_values(r.betas)},
                 {"joint_error_vs_triangulated_m", wsum > 0 ? sum / wsum * metres : 0.0},
                 {"landmark_error_m", r.landmark_error * metres},
                 {"surface_error_m", r.surface_error * metres},
@@ -142,10 +123,10 @@ void write_registration(const std::filesystem::path& dir, const InputMesh& input
   const fit::Binding& binding = registered.binding;
   std::filesystem::create_directories(dir);
   io::NpzArchive npz;
-  npz["betas"] = io::make_array({r.betas.size(0)}, floats(r.betas));
-  npz["pose"] = io::make_array({r.pose.size(0), 3}, floats(r.pose));
-  npz["global_rotation"] = io::make_array({3, 3}, floats(r.global_rotation));
-  npz["translation"] = io::make_array({3}, floats(r.translation));
+  npz["betas"] = io::make_array({r.betas.size(0)}, float_values(r.betas));
+  npz["pose"] = io::make_array({r.pose.size(0), 3}, float_values(r.pose));
+  npz["global_rotation"] = io::make_array({3, 3}, float_values(r.global_rotation));
+  npz["translation"] = io::make_array({3}, float_values(r.translation));
   npz["scale"] = io::make_array({}, std::vector<double>{r.scale});
   npz["joint_names"] = io::make_text_lines(model.data().joint_names);
   npz["model"] = io::make_text(model.data().name);
@@ -179,11 +160,11 @@ LoadedRegistration load_registration(const std::filesystem::path& dir, const bod
   }
   LoadedRegistration out;
   fit::Registration& r = out.registration;
-  r.betas = tensor_of(npz, "betas", rpath, {model.num_shapes()});
-  r.pose = tensor_of(npz, "pose", rpath, {model.num_joints(), 3});
-  r.global_rotation = tensor_of(npz, "global_rotation", rpath, {3, 3});
-  r.translation = tensor_of(npz, "translation", rpath, {3});
-  r.scale = tensor_of(npz, "scale", rpath, {}).item<double>();
+  r.betas = read_npz_tensor(npz, "betas", rpath, kStage, {{model.num_shapes()}});
+  r.pose = read_npz_tensor(npz, "pose", rpath, kStage, {{model.num_joints(), 3}});
+  r.global_rotation = read_npz_tensor(npz, "global_rotation", rpath, kStage, {{3, 3}});
+  r.translation = read_npz_tensor(npz, "translation", rpath, kStage, {{3}});
+  r.scale = read_npz_tensor(npz, "scale", rpath, kStage, std::vector<int64_t>{}).item<double>();
   if (!(r.scale > 0)) fail(ErrorCode::kBadValue, kStage, rpath.string(), "scale {} is not positive", r.scale);
   {
     torch::NoGradGuard no_grad;

@@ -7,15 +7,11 @@
 #include "atu/core/log.h"
 #include "atu/io/mesh_export.h"
 #include "atu/io/npy.h"
+#include "atu/pipeline/npz_tensor.h"
 #include "atu/render/shade.h"
 
 namespace atu::pipeline {
 namespace {
-
-std::vector<float> floats(const torch::Tensor& t) {
-  const torch::Tensor c = t.detach().contiguous().to(torch::kFloat32);
-  return std::vector<float>(c.data_ptr<float>(), c.data_ptr<float>() + c.numel());
-}
 
 std::vector<int64_t> shape_of(const torch::Tensor& t) { return t.sizes().vec(); }
 
@@ -24,7 +20,7 @@ std::vector<int64_t> shape_of(const torch::Tensor& t) { return t.sizes().vec(); 
 nlohmann::json landmark_fit_json(const fit::LandmarkFit& fit, int height) {
   if (!fit.error.defined()) return nullptr;
   std::vector<double> per_frame;
-  for (float e : floats(fit.error)) per_frame.push_back(e < 0 ? -1.0 : e * height);
+  for (float e : float_values(fit.error)) per_frame.push_back(e < 0 ? -1.0 : e * height);
   return {{"median_px", fit.median * height}, {"p90_px", fit.p90 * height}, {"worst_px", fit.worst * height},
           {"poorly_fit_frames", fit.poor}, {"per_frame_px", per_frame}};
 }
@@ -86,13 +82,13 @@ void write_tracking(const std::filesystem::path& dir, const InputMesh& input, co
   const fit::TrackingResult& r = tracked.result;
   std::filesystem::create_directories(dir);
   io::NpzArchive npz;
-  npz["pose"] = io::make_array(shape_of(r.pose), floats(r.pose));
-  npz["global_rotation"] = io::make_array(shape_of(r.global_rotation), floats(r.global_rotation));
-  npz["translation"] = io::make_array(shape_of(r.translation), floats(r.translation));
-  npz["betas"] = io::make_array(shape_of(r.betas), floats(r.betas));
+  npz["pose"] = io::make_array(shape_of(r.pose), float_values(r.pose));
+  npz["global_rotation"] = io::make_array(shape_of(r.global_rotation), float_values(r.global_rotation));
+  npz["translation"] = io::make_array(shape_of(r.translation), float_values(r.translation));
+  npz["betas"] = io::make_array(shape_of(r.betas), float_values(r.betas));
   npz["scale"] = io::make_array({}, std::vector<double>{r.scale});
-  npz["body_joints"] = io::make_array(shape_of(r.body_joints), floats(r.body_joints));
-  npz["mesh_vertices"] = io::make_array(shape_of(r.mesh_vertices), floats(r.mesh_vertices));
+  npz["body_joints"] = io::make_array(shape_of(r.body_joints), float_values(r.body_joints));
+  npz["mesh_vertices"] = io::make_array(shape_of(r.mesh_vertices), float_values(r.mesh_vertices));
   npz["fps"] = io::make_array({}, std::vector<double>{tracked.fps});
   npz["model"] = io::make_text(model.data().name);
   npz["joint_names"] = io::make_text_lines(model.data().joint_names);
