@@ -58,6 +58,7 @@ struct Setup {
   std::vector<std::vector<int64_t>> offsets;  // per image: band -> first index in items
   std::vector<std::vector<int32_t>> items;    // per image: face indices by band
   int bands = 0;
+  T band = 0;  // the blur band's radius in pixels the faces were binned with
 };
 
 template <typename T>
@@ -69,6 +70,7 @@ Setup<T> setup(const torch::Tensor& pixels, const torch::Tensor& valid, const to
   const auto fi = faces.accessor<int64_t, 2>();
   Setup<T> s;
   s.bands = (height + kBandRows - 1) / kBandRows;
+  s.band = band;
   s.faces.resize(static_cast<size_t>(batch));
   s.offsets.resize(static_cast<size_t>(batch));
   s.items.resize(static_cast<size_t>(batch));
@@ -186,7 +188,6 @@ Simd usable_simd(Simd wanted, int width) {
 // Calls work(b, unit) for every (image b, band of rows), in parallel: one thread per unit.
 template <typename T, typename Work>
 void for_each_band(const Setup<T>& s, int64_t batch, int height, int width, T band2, T inv_sigma, const Work& work) {
-  const T band = std::sqrt(std::max(band2, T(0)));
   at::parallel_for(0, batch * s.bands, 1, [&](int64_t w0, int64_t w1) {
     for (int64_t unit = w0; unit < w1; ++unit) {
       const int64_t b = unit / s.bands;
@@ -194,7 +195,7 @@ void for_each_band(const Setup<T>& s, int64_t batch, int height, int width, T ba
       const int64_t first = s.offsets[b][band_index];
       const int row0 = band_index * kBandRows, row1 = std::min(height, row0 + kBandRows);
       work(b, BandOfRows<T>{s.faces[b].data(), s.items[b].data() + first, s.offsets[b][band_index + 1] - first, row0, row1,
-                            width, band, band2, inv_sigma});
+                            width, s.band, band2, inv_sigma});
     }
   });
 }
