@@ -6,7 +6,7 @@ set_target_properties(atu PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR
 
 if(ATU_BUILD_TESTS)
   add_executable(atu_cli_test cli_test.cpp)
-  target_link_libraries(atu_cli_test PRIVATE atu_testing atu_io GTest::gtest GTest::gmock GTest::gtest_main)
+  target_link_libraries(atu_cli_test PRIVATE atu_testing atu_io atu_vision GTest::gtest GTest::gmock GTest::gtest_main)
   target_compile_definitions(atu_cli_test PRIVATE ATU_EXECUTABLE="$<TARGET_FILE:atu>" ATU_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   add_dependencies(atu_cli_test atu)
   gtest_discover_tests(atu_cli_test TEST_PREFIX "cli/" DISCOVERY_TIMEOUT 120

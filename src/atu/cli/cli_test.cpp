@@ -15,10 +15,12 @@
 #include <nlohmann/json.hpp>
 
 #include "atu/core/atomic_file.h"
+#include "atu/core/error.h"
 #include "atu/core/testing.h"
 #include "atu/io/image_io.h"
 #include "atu/io/npy.h"
 #include "atu/io/video_io.h"
+#include "atu/vision/model_files.h"
 
 namespace atu {
 namespace {
@@ -191,10 +193,15 @@ CommandResult run_shell(const std::string& line, const fs::path& dir) {
   return r;
 }
 
+// Where the executable itself looks (ATU_MODELS_DIR, ATU_DATA_DIR, XDG_DATA_HOME, ~/.local/share).
 bool have_pipeline_models() {
-  return fs::exists(std::string(std::getenv("HOME") ? std::getenv("HOME") : "") +
-                    "/.local/share/atu/models/mediapipe-pose-0.5.1675469404/pose_landmark_full.tflite") ||
-         std::getenv("ATU_DATA_DIR") != nullptr;
+  try {
+    vision::landmark_model_path("full");  // each throws kNotFound when its file is missing
+    vision::detector_model_path();
+    return true;
+  } catch (const Error&) {
+    return false;
+  }
 }
 
 // Small sizes and few iterations: the whole pipeline in seconds.
