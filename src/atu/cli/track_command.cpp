@@ -34,6 +34,8 @@ void add_tracker_options(CLI::App* sub, fit::TrackerOptions& t) {
   sub->add_option("--world-weight", t.world_weight, "Weight of the 3D term on BlazePose's metric landmarks (0: off, as in the paper)")->capture_default_str();
   sub->add_option("--world-sigma", t.world_sigma, "Geman-McClure scale of the 3D landmark term, body heights")->capture_default_str();
   sub->add_option("--world-dead-zone", t.world_dead_zone, "Distance, body heights, within which the 3D landmark term does not pull (0: none)")->check(CLI::Range(0.0, 1.0))->capture_default_str();
+  sub->add_flag("--world-leg-depth,!--no-world-leg-depth", t.world_leg_depth, "Remove frame 0's depth difference of the legs' 3D landmarks "
+                "from every frame, turned with the hips' heading (on unless --no-world-leg-depth)");
   sub->add_option("--world-twist-weight", t.world_twist_weight, "Weight of the torso's twist against the 3D landmarks' (a median along time; 0: off)")->capture_default_str();
   sub->add_option("--world-heading-weight", t.world_heading_weight, "Weight of the hip line's heading about the camera's vertical against the 3D landmarks' (0: off)")->capture_default_str();
   sub->add_option("--world-angle-zone", t.world_angle_zone_deg, "Degrees within which those two terms do not pull")->check(CLI::Range(0.0, 180.0))->capture_default_str();
@@ -141,7 +143,7 @@ void add_track_commands(CLI::App& app, Commands& commands) {
   tr->add_option("--sequences", b->sequences, "Sequence definition JSON (default: the built-in version 2 set)");
   tr->add_flag("--print-sequences", b->print_sequences, "Print the built-in sequence definition and exit");
   tr->add_option("--methods", b->bench.methods, "atu, per_frame, per_frame_smoothed, no_temporal (no first or second differences), no_acceleration, no_bending, no_pose_prior, "
-                 "no_world, no_world_angles, no_shading, no_filter, no_twist, no_warmup, opt_parameters")->capture_default_str();
+                 "no_world, no_world_angles, no_shading, no_filter, no_twist, no_warmup, no_leg_depth, opt_parameters")->capture_default_str();
   tr->add_option("--max-frames", b->bench.max_frames, "Cut every sequence to this many frames (quick runs)");
   tr->add_option("--width", b->bench.width, "Video and working width")->capture_default_str();
   tr->add_option("--height", b->bench.height, "Video and working height")->capture_default_str();

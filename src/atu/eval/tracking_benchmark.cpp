@@ -149,10 +149,12 @@ fit::TrackerOptions method_options(const std::string& method, const fit::Tracker
     o.twist_weight = 0;  // per-joint limits only
   } else if (method == "no_warmup") {
     o.warmup_epochs = 0;  // the full fit from the registration
+  } else if (method == "no_leg_depth") {
+    o.world_leg_depth = false;  // the legs' frame-0 depth difference fades like the other points'
   } else {
     fail(ErrorCode::kBadValue, kStage, "", "unknown method '{}' (atu, per_frame, per_frame_smoothed, no_temporal, "
          "no_acceleration, no_bending, no_pose_prior, no_world, no_world_angles, no_shading, no_filter, no_twist, no_warmup, "
-         "opt_parameters){}", method, method.find(',') != std::string::npos ? "; separate names with spaces, not commas" : "");
+         "no_leg_depth, opt_parameters){}", method, method.find(',') != std::string::npos ? "; separate names with spaces, not commas" : "");
   }
   return o;
 }

@@ -10,7 +10,8 @@
 // "no_shading", "no_world" (without the 3D landmarks: their points and their angles),
 // "no_world_angles" (without the torso-angle terms on them), "no_filter" (without the output
 // smoothing), "no_twist" (without the torso-twist limit), "no_warmup" (without the landmark
-// warm-up), "opt_parameters" (per-frame
+// warm-up), "no_leg_depth" (the legs' frame-0 depth difference of the 3D landmarks fading
+// like the other points', fit/world_landmark_targets.h), "opt_parameters" (per-frame
 // parameters with the temporal terms and the filter).
 #pragma once
 

@@ -8,6 +8,7 @@
 #include "atu/core/error.h"
 #include "atu/core/testing.h"
 #include "atu/fit/tracking_observations.h"
+#include "atu/fit/world_landmark_targets.h"
 #include "atu/render/project.h"
 #include "atu/vision/model_files.h"
 
@@ -103,6 +104,40 @@ TEST(TrackingBenchmark, MakeHumanWalkIsNotReadMirroredBeforeItsTurn) {
   EXPECT_GE(static_cast<int>(repaired_report.mirrored.size()), mirrored_as_read);
   EXPECT_LT(worst, 45);
   EXPECT_LT(sum_repaired, 0.8 * sum_as_read);
+}
+
+// BlazePose's 3D toes lie behind the truth on the default body's walk, at frame 0 and after it:
+// keeping frame 0's depth difference of the legs' points (fit/world_landmark_targets.h) brings
+// the toes' targets nearer the truth than letting it fade does.
+TEST(TrackingBenchmark, TheLegsKeptDepthCorrectionBringsTheWalksToesNearerTheTruth) {
+  if (!fs::exists(vision::models_dir() / "pose_landmark_full.tflite")) GTEST_SKIP() << "BlazePose models not installed (run ./setup.sh)";
+  TrackingBenchmarkOptions options;
+  options.debian_models_dir = atu::testing::assimp_models_dir();
+  ATU_REQUIRE_FILE(options.debian_models_dir / "BVH" / "01_01.bvh");
+  TrackingSequence walk;
+  for (const TrackingSequence& s : parse_tracking_sequences(default_tracking_sequences_json(), "default"))
+    if (s.name == "walk_default") walk = s;
+  ASSERT_EQ(walk.name, "walk_default");
+  const body::BodyModel model(body::load_body_model("default"));
+  const TrackingVideo video = make_tracking_video(model, walk, options);
+  vision::BlazePose pose;
+  const fit::TrackingObservations obs =
+      fit::make_tracking_observations(video.frames, walk.fps, video.reference.camera, pose, fit::ObservationOptions{});
+  const torch::Tensor cam_from_world = render::cam_from_world_rotations({video.reference.camera}, 1, torch::kFloat32)[0];
+  torch::Tensor truth = torch::matmul(video.gt_landmarks, cam_from_world.t());  // (T,33,3) camera axes
+  truth = truth - 0.5 * (truth.select(1, 23) + truth.select(1, 24)).unsqueeze(1);
+  const torch::Tensor seen = obs.landmarks.select(2, 2);
+  const auto depth_error = [&](bool keep, int64_t first, int64_t end) {  // mean |depth error| over frames 1.., points [first, end)
+    const fit::WorldLandmarkTargets t = fit::make_world_landmark_targets(obs.world_landmarks, seen, truth[0], 0.05, keep, 9);
+    EXPECT_TRUE(t.points.defined());
+    return (t.points - truth).slice(0, 1).slice(1, first, end).select(2, 2).abs().mean().item<double>();
+  };
+  const double toes_faded = depth_error(false, 31, 33), toes_kept = depth_error(true, 31, 33);
+  const double legs_faded = depth_error(false, 25, 33), legs_kept = depth_error(true, 25, 33);
+  std::printf("mean |depth error| after frame 0, body units: toes %.4f faded, %.4f kept; knees to toes %.4f faded, %.4f kept\n",
+              toes_faded, toes_kept, legs_faded, legs_kept);
+  EXPECT_LT(toes_kept, 0.8 * toes_faded);
+  EXPECT_LT(legs_kept, legs_faded);
 }
 
 }  // namespace

@@ -101,6 +101,11 @@ struct TrackerOptions {
   // unbiased, so the zone drops real information there; README, Tracking). Half the zone,
   // 0.015, took the whole jump to 0.0588 m but the boxing from 0.0533 to 0.0619 m.
   double world_dead_zone = 0.03;
+  // Keep the depth part of frame 0's difference of the legs' 3D landmarks on every frame,
+  // turned with the hip line's heading (fit/world_landmark_targets.h; not in the paper):
+  // BlazePose's toes lie 0.15-0.21 m behind the truth at frame 0 and mostly stay there. On the
+  // benchmark at seed 0 MPJPE 0.0588 -> 0.0572 m, five of six sequences better (README, Tracking).
+  bool world_leg_depth = true;
   // Two torso angles against the 3D landmarks' (fit/world_angle_targets.h; not in the paper):
   // the twist (hip line against shoulder line, body::blazepose_torso_twist) and the hip line's
   // heading about the camera's vertical, each a median over world_angle_window frames, pulled

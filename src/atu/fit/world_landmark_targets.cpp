@@ -1,9 +1,13 @@
 #include "atu/fit/world_landmark_targets.h"
 
+#include "atu/fit/world_angle_targets.h"
+
 namespace atu::fit {
 namespace {
 
-constexpr int64_t kLeftHip = 23, kRightHip = 24, kFirstBodyLandmark = 11;  // BlazePose indices
+// BlazePose indices; the legs' points run from the knees (25) to the toes (32).
+constexpr int64_t kLeftHip = 23, kRightHip = 24, kFirstBodyLandmark = 11, kFirstLegLandmark = 25;
+constexpr int64_t kDepth = 2;  // camera axes: +z away from the camera
 
 torch::Tensor hip_centred(const torch::Tensor& x) {  // (...,33,3)
   return x - 0.5 * (x.select(-2, kLeftHip) + x.select(-2, kRightHip)).unsqueeze(-2);
@@ -12,7 +16,8 @@ torch::Tensor hip_centred(const torch::Tensor& x) {  // (...,33,3)
 }  // namespace
 
 WorldLandmarkTargets make_world_landmark_targets(const torch::Tensor& observed, const torch::Tensor& confidence,
-                                                 const torch::Tensor& model0, double pose_hold_scale) {
+                                                 const torch::Tensor& model0, double pose_hold_scale,
+                                                 bool keep_leg_depth, int heading_window) {
   torch::NoGradGuard no_grad;
   WorldLandmarkTargets out;
   torch::Tensor body_points = torch::ones({1, 33});
@@ -34,7 +39,15 @@ WorldLandmarkTargets make_world_landmark_targets(const torch::Tensor& observed, 
   const torch::Tensor moved = (scaled - scaled[0].unsqueeze(0)).norm(2, 2);                    // (T,33)
   const torch::Tensor pose_moved = (moved * both).sum(1) / both.sum(1).clamp_min(1e-12);        // (T)
   const torch::Tensor held = torch::exp(-(pose_moved / pose_hold_scale).pow(2)).view({-1, 1, 1});  // (T,1,1)
-  out.points = scaled - held * bias0.unsqueeze(0);
+  torch::Tensor correction = held * bias0.unsqueeze(0);  // (T,33,3)
+  if (keep_leg_depth) {
+    const WorldAngleTargets heading = make_world_hip_heading_targets(observed, out.confidence, heading_window);
+    const torch::Tensor known = (heading.confidence > 0) & (heading.confidence[0] > 0);                   // (T)
+    const torch::Tensor turned = torch::where(known, torch::cos(heading.angle - heading.angle[0]), held.view({-1}));  // (T)
+    correction.slice(1, kFirstLegLandmark).select(2, kDepth).copy_(
+        turned.unsqueeze(1) * bias0.slice(0, kFirstLegLandmark).select(1, kDepth).unsqueeze(0));
+  }
+  out.points = scaled - correction;
   return out;
 }
 

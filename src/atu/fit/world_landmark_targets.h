@@ -9,6 +9,17 @@
 // the torso always does) leant every default-body track back by 0.05-0.10 m at the head. So the
 // correction fades with how far the whole pose has moved from frame 0's: all of it for a still
 // video, none once the pose is another (README, Tracking).
+//
+// The legs' depth is the exception: BlazePose puts the toes 0.15-0.21 m behind the truth
+// relative to the hips at frame 0, and 0.08-0.17 m on average over the other frames of the
+// benchmark's four sequences that keep facing the camera (about none on the two that turn by
+// 100 and 190 degrees, as a bias turning with the body would): a bias that lasts, unlike the
+// rest pose's errors of the arms and head (tools/track_depth_errors.py on the benchmark's
+// `--save-tracks` files). The ankles' is 0.08-0.11 m at frame 0. So with keep_leg_depth the
+// depth part of frame 0's difference of the legs' points (knees, ankles, heels and toes) is
+// removed from every frame, turned with the body: scaled by the cosine of the hip line's
+// heading change since frame 0 (a median along time, world_angle_targets.h), so a body that
+// has turned its back keeps the bias mirrored and one seen side-on none of it.
 #pragma once
 
 #include <torch/torch.h>
@@ -27,8 +38,11 @@ struct WorldLandmarkTargets {
 // frame 0 in camera axes, body units; pose_hold_scale: body units of mean landmark movement at
 // which frame 0's correction has fallen to 1/e. Face points are left out (eleven points on the
 // head would outweigh the neck's one joint). Refused (points undefined) when frame 0 has fewer
-// than 4 seen body points or no positive scale.
+// than 4 seen body points or no positive scale. keep_leg_depth: the legs' depth correction
+// above, its heading a median over heading_window frames (odd); a frame whose heading (or
+// frame 0's) has no confidence fades like the other points.
 WorldLandmarkTargets make_world_landmark_targets(const torch::Tensor& observed, const torch::Tensor& confidence,
-                                                 const torch::Tensor& model0, double pose_hold_scale);
+                                                 const torch::Tensor& model0, double pose_hold_scale,
+                                                 bool keep_leg_depth = false, int heading_window = 9);
 
 }  // namespace atu::fit

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 namespace atu::fit {
 namespace {
 
@@ -64,6 +66,63 @@ TEST(WorldLandmarkTargets, AnUnseenLandmarkDoesNotCarryAFrameZeroCorrection) {
   ASSERT_TRUE(t.points.defined());
   EXPECT_LT((t.points[1][15] - s.observed[1][15] * t.scale).abs().max().item<double>(), 1e-5);
   EXPECT_LT((t.points[1][16] - s.body0[16]).abs().max().item<double>(), 1e-5);
+}
+
+// Frame 0's legs lie behind the body (BlazePose's lasting bias); frame 1 the same pose, frame 2
+// another pose facing the same way, frame 3 the body turned by 180 degrees about the vertical
+// (the hip line reversed), frame 4 turned side-on.
+TEST(WorldLandmarkTargets, TheLegsKeepFrameZerosDepthDifferenceTurnedWithTheHips) {
+  Scene s = make_scene();
+  const int64_t T = 5;
+  const torch::Tensor leg_error = torch::zeros({33, 3});
+  leg_error.slice(0, 25).select(1, 2).fill_(0.2f);  // behind: +z
+  const auto turned = [](const torch::Tensor& x, double degrees) {  // about the camera's vertical (y)
+    const double a = degrees * M_PI / 180;
+    const torch::Tensor R = torch::tensor({std::cos(a), 0.0, -std::sin(a), 0.0, 1.0, 0.0, std::sin(a), 0.0, std::cos(a)},
+                                          torch::kFloat32).view({3, 3});
+    return torch::matmul(x, R.t());
+  };
+  torch::Tensor moved = s.body0 + 0.4 * torch::randn({33, 3});
+  moved.slice(0, 23, 25).copy_(s.body0.slice(0, 23, 25));
+  const torch::Tensor back = turned(moved, 180), side = turned(moved, 90);
+  s.observed = torch::stack({s.body0 + leg_error, s.body0 + leg_error, moved, back, side}) / 1.7;
+  s.confidence = torch::ones({T, 33});
+  // The hip line's heading: atan2(z, x) of hip 24 -> 23, +90 degrees turns it by 90.
+  ASSERT_NEAR(std::atan2(side[23][2].item<double>() - side[24][2].item<double>(),
+                         side[23][0].item<double>() - side[24][0].item<double>()) * 180 / M_PI, 90, 1e-3);
+  const WorldLandmarkTargets kept = make_world_landmark_targets(s.observed, s.confidence, s.body0, 0.05, true, 1);
+  const WorldLandmarkTargets faded = make_world_landmark_targets(s.observed, s.confidence, s.body0, 0.05, false, 1);
+  ASSERT_TRUE(kept.points.defined() && faded.points.defined());
+  EXPECT_NEAR(kept.scale, faded.scale, 1e-9);
+  const torch::Tensor legs_depth = torch::arange(25, 33);  // knees, ankles, heels, toes
+  // Their depth difference at frame 0, body units (8): the error and the scale's share.
+  const torch::Tensor bias = (s.observed[0] * kept.scale - s.body0).index_select(0, legs_depth).select(1, 2);
+  ASSERT_GT(bias.min().item<double>(), 0.05);
+  // Frames 0 and 1: the body itself either way.
+  for (int f = 0; f < 2; ++f) {
+    EXPECT_LT((kept.points[f].slice(0, 11) - s.body0.slice(0, 11)).abs().max().item<double>(), 1e-5) << "frame " << f;
+  }
+  const auto depth_shift = [&](int f) {  // (8) kept minus faded, the legs' depth
+    return (kept.points[f] - faded.points[f]).index_select(0, legs_depth).select(1, 2);
+  };
+  EXPECT_LT((depth_shift(2) + bias).abs().max().item<double>(), 1e-4);  // removed while facing the same way
+  EXPECT_LT((depth_shift(3) - bias).abs().max().item<double>(), 1e-4);  // mirrored with the back turned
+  EXPECT_LT(depth_shift(4).abs().max().item<double>(), 1e-4);          // none side-on
+  // Nothing else changes: the legs' image-plane parts and every other point.
+  for (int f = 2; f < T; ++f) {
+    torch::Tensor difference = kept.points[f] - faded.points[f];
+    difference.slice(0, 25).select(1, 2).zero_();
+    EXPECT_LT(difference.abs().max().item<double>(), 1e-6) << "frame " << f;
+  }
+}
+
+TEST(WorldLandmarkTargets, ALegsDepthCorrectionFadesWhereTheHeadingIsUnknown) {
+  Scene s = make_scene();
+  s.confidence.select(1, 24).fill_(0);  // no hip line, so no heading: the legs fade as the rest
+  const WorldLandmarkTargets kept = make_world_landmark_targets(s.observed, s.confidence, s.body0, 0.05, true, 1);
+  const WorldLandmarkTargets faded = make_world_landmark_targets(s.observed, s.confidence, s.body0, 0.05, false, 1);
+  ASSERT_TRUE(kept.points.defined());
+  EXPECT_LT((kept.points - faded.points).abs().max().item<double>(), 1e-6);
 }
 
 }  // namespace
