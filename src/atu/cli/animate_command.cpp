@@ -35,8 +35,8 @@ void add_pipeline_options(CLI::App* sub, pipeline::AnimateOptions& o, std::strin
   sub->add_option("--max-frames", o.max_frames, "Track only the first frames of the video");
   sub->add_option("--from", o.from, "Re-run from this stage on (prepare, registration, video, tracking, export)");
   sub->add_flag("--frames", o.exports.frames, "Also write frames/frame_NNNN.ply");
-  sub->add_flag("!--no-skinned", o.exports.skinned, "Do not write animation_skinned.glb");
-  sub->add_flag("!--no-preview", o.exports.preview, "Do not write preview.mp4");
+  add_off_flag(sub, "skinned", o.exports.skinned, "Do not write animation_skinned.glb");
+  add_off_flag(sub, "preview", o.exports.preview, "Do not write preview.mp4");
   sub->add_option("--checkpoint-every", o.tracking.tracker.checkpoint_every, "Tracking iterations between checkpoints")
       ->capture_default_str();
   add_tracker_options(sub, o.tracking.tracker);

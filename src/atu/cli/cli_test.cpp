@@ -84,6 +84,23 @@ TEST(Cli, HelpAndVersion) {
   EXPECT_NE(run_atu("", dir).status, 0);
 }
 
+// An on/off setting shows both its flags, each with its own line and its default in words
+// (CLI11's own "--x,--no-x{false}" read as "off by default"), and refuses both at once.
+TEST(Cli, OnOffSwitchesNameTheirDefaultAndRefuseBothAtOnce) {
+  const auto dir = testing::fresh_temp_dir("cli_switches");
+  for (const char* sub : {"track", "animate", "bench tracking"}) {
+    const CommandResult r = run_atu(std::string(sub) + " --help", dir);
+    ASSERT_EQ(r.status, 0) << sub;
+    EXPECT_EQ(r.out.find("{false}"), std::string::npos) << sub << ":\n" << r.out;
+    EXPECT_NE(r.out.find("--no-world-leg-depth"), std::string::npos) << sub;
+    EXPECT_NE(r.out.find("heading (on by default)"), std::string::npos) << sub << ": --world-leg-depth is on";
+    EXPECT_NE(r.out.find("ARAP (off by default)"), std::string::npos) << sub << ": --offsets is off";
+  }
+  const CommandResult both = run_atu("bench tracking --offsets --no-offsets --print-sequences", dir);
+  EXPECT_NE(both.status, 0);
+  EXPECT_NE(both.err.find("excludes"), std::string::npos) << both.err;
+}
+
 TEST(Cli, RenderWritesTheConditioningFrameInBothOrientations) {
   const fs::path mesh = testing::assimp_models_dir() / "Collada/human.zae";
   ATU_REQUIRE_FILE(mesh);
@@ -367,6 +384,9 @@ TEST(Cli, AnimateKilledDuringTrackingResumesToTheSameResult) {
   }
   EXPECT_EQ(io::read_npz(dir / "resumed_motion.npz").at("poses").values<float>(),
             io::read_npz(work / "motion.npz").at("poses").values<float>());
+  EXPECT_TRUE(fs::exists(work / "animation.glb"));
+  EXPECT_FALSE(fs::exists(work / "animation_skinned.glb")) << "--no-skinned";
+  EXPECT_FALSE(fs::exists(work / "preview.mp4")) << "--no-preview";
 }
 
 TEST(Cli, AnimateOnAFullDiskFailsCleanlyAndKeepsEarlierStages) {

@@ -54,6 +54,15 @@ std::string resolve_prior_option(const std::string& option, const std::string& m
 // The prior resolve_prior_option names, loaded; null when it names none.
 std::unique_ptr<body::PosePrior> load_prior_option(const std::string& option, const std::string& model_spec);
 
+// An on/off setting as two flags, --name and --no-name, each on its own help line, the default
+// named in words. CLI11's "--name,!--no-name" prints "{false}" after the pair, which reads as
+// the default where the default is on. The two exclude each other. value keeps its default
+// unless one is given, and must outlive the parse.
+void add_switch(CLI::App* sub, const std::string& name, bool& value, const std::string& what);
+
+// A setting on by default that only --no-name turns off (prints no "{false}" either).
+void add_off_flag(CLI::App* sub, const std::string& name, bool& value, const std::string& what);
+
 // Prints JSON to stdout, or writes it atomically when path is not empty.
 void emit_json(const std::string& text, const std::string& path);
 

@@ -23,6 +23,18 @@ void emit_json(const std::string& text, const std::string& path) {
   }
 }
 
+void add_switch(CLI::App* sub, const std::string& name, bool& value, const std::string& what) {
+  const char* const default_on = value ? " (on by default)" : " (off by default)";
+  CLI::Option* on = sub->add_flag_callback("--" + name, [&value] { value = true; }, what + default_on);
+  CLI::Option* off = sub->add_flag_callback("--no-" + name, [&value] { value = false; },
+                                            "Turn --" + name + " off" + (value ? "" : " (the default)"));
+  on->excludes(off);
+}
+
+void add_off_flag(CLI::App* sub, const std::string& name, bool& value, const std::string& what) {
+  sub->add_flag_callback("--no-" + name, [&value] { value = false; }, what);
+}
+
 }  // namespace atu::cli
 
 int main(int argc, char** argv) {

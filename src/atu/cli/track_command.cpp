@@ -34,8 +34,8 @@ void add_tracker_options(CLI::App* sub, fit::TrackerOptions& t) {
   sub->add_option("--world-weight", t.world_weight, "Weight of the 3D term on BlazePose's metric landmarks (0: off, as in the paper)")->capture_default_str();
   sub->add_option("--world-sigma", t.world_sigma, "Geman-McClure scale of the 3D landmark term, body heights")->capture_default_str();
   sub->add_option("--world-dead-zone", t.world_dead_zone, "Distance, body heights, within which the 3D landmark term does not pull (0: none)")->check(CLI::Range(0.0, 1.0))->capture_default_str();
-  sub->add_flag("--world-leg-depth,!--no-world-leg-depth", t.world_leg_depth, "Remove frame 0's depth difference of the legs' 3D landmarks "
-                "from every frame, turned with the hips' heading (on unless --no-world-leg-depth)");
+  add_switch(sub, "world-leg-depth", t.world_leg_depth,
+             "Remove frame 0's depth difference of the legs' 3D landmarks from every frame, turned with the hips' heading");
   sub->add_option("--world-twist-weight", t.world_twist_weight, "Weight of the torso's twist against the 3D landmarks' (a median along time; 0: off)")->capture_default_str();
   sub->add_option("--world-heading-weight", t.world_heading_weight, "Weight of the hip line's heading about the camera's vertical against the 3D landmarks' (0: off)")->capture_default_str();
   sub->add_option("--world-angle-zone", t.world_angle_zone_deg, "Degrees within which those two terms do not pull")->check(CLI::Range(0.0, 180.0))->capture_default_str();
@@ -52,7 +52,7 @@ void add_tracker_options(CLI::App* sub, fit::TrackerOptions& t) {
   sub->add_option("--floor-weight", t.floor_weight, "Weight of the floor term: the feet's joints below the lowest of them at frame 0 (0: off, the default; MPJPE rises with it, README)")->capture_default_str();
   sub->add_option("--floor-tolerance", t.floor_tolerance, "Body heights the feet may sink below that floor unpenalised")->check(CLI::Range(0.0, 1.0))->capture_default_str();
   sub->add_option("--arap-weight", t.arap_weight, "Weight of ARAP on the deformed mesh (with offsets)")->capture_default_str();
-  sub->add_flag("--offsets,!--no-offsets", t.offsets, "Per-vertex offsets on the deformed mesh, regularised by ARAP")->capture_default_str();
+  add_switch(sub, "offsets", t.offsets, "Per-vertex offsets on the deformed mesh, regularised by ARAP");
   sub->add_option("--converge-window", t.converge_window, "Stop when a window's mean loss is within 0.1% of the last window's (0: never)")->capture_default_str();
   sub->add_option("--seed", t.seed, "Random seed")->capture_default_str();
   sub->add_option("--poor-fit", t.poor_fit_threshold, "A frame whose landmarks lie more than this many image heights from the "
@@ -72,9 +72,9 @@ void add_observation_options(CLI::App* sub, fit::ObservationOptions& o) {
                   "Size of the silhouettes and of the shading term's render, as a fraction of the working size")
       ->check(CLI::Range(0.05, 1.0))
       ->capture_default_str();
-  sub->add_flag("--mirror-repair,!--no-mirror-repair", o.repair_mirrored,
-                "Relabel the frames (or body halves) BlazePose reads mirrored, left for right, where its torso's heading "
-                "jumps by ~160 degrees and back (on unless --no-mirror-repair)");
+  add_switch(sub, "mirror-repair", o.repair_mirrored,
+             "Relabel the frames (or body halves) BlazePose reads mirrored, left for right, where its torso's heading "
+             "jumps by ~160 degrees and back");
 }
 
 void add_track_commands(CLI::App& app, Commands& commands) {
@@ -99,7 +99,7 @@ void add_track_commands(CLI::App& app, Commands& commands) {
   sub->add_option("--height", o->stage.height, "Working height")->capture_default_str();
   sub->add_option("--max-frames", o->max_frames, "Track only the first frames");
   sub->add_option("--landmark-model", o->stage.landmark_model, "BlazePose lite, full or heavy on the video")->capture_default_str();
-  sub->add_flag("!--no-frames", o->frames, "Do not write frames/*.ply");
+  add_off_flag(sub, "frames", o->frames, "Do not write frames/*.ply");
   sub->add_flag("--resume", o->stage.tracker.resume, "Continue from <output>/checkpoint.pt when it exists");
   sub->add_option("--checkpoint-every", o->stage.tracker.checkpoint_every, "Iterations between checkpoints")->capture_default_str();
   add_tracker_options(sub, o->stage.tracker);
