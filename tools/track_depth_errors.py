@@ -20,6 +20,12 @@ and the deepest, in the truth and in the track; and the acceleration error (as t
 computes it, at 30 fps) beside the truth's own mean |acceleration| (the error of a track without
 any), the track's, and the error the truth itself would have after the tracker's output filter
 (a Gaussian of 0.05 s, 1.5 frames at 30 fps, the ends odd-reflected; `--output-smoothing`).
+Then how much of the truth's depth motion the track has: for the knees, ankles, feet and wrists,
+the slope of the least-squares line of the track's pelvis-relative depth on the truth's over the
+frames after frame 0 (1: all of it; 0: a track whose depth does not follow the truth's), the
+legs' mean and the wrists'. And how the feet slide where the truth plants them: over the frame
+pairs in which the truth's ankle or foot joint moves less than 8 mm, its mean speed in the truth
+and in the track (mm per frame) and the part of the track's along the camera's depth.
 """
 import glob
 import os
@@ -30,6 +36,27 @@ import numpy as np
 HEAD, FEET = 15, [7, 8, 10, 11]  # SMPL joint order, as the benchmark saves it
 NOSE, SHOULDERS, WRISTS, HIPS, FIRST_BODY = 0, (11, 12), (15, 16), (23, 24), 11  # BlazePose order
 ANKLES, TOES = (27, 28), (31, 32)
+LEGS, WRISTS_SMPL = [4, 5, 7, 8, 10, 11], [20, 21]  # SMPL knees, ankles, feet; wrists
+PLANTED_MM = 8.0  # a joint moving less than this from one frame to the next is planted
+
+
+def depth_slope(tracked, truth):
+    """(T,) pelvis-relative depths -> the least-squares slope of the track on the truth, frame 0 left out."""
+    a, b = tracked[1:] - tracked[1:].mean(), truth[1:] - truth[1:].mean()
+    return (a * b).sum() / max((b * b).sum(), 1e-12)
+
+
+def planted_sliding(d):
+    """(truth mm/frame, track mm/frame, track's depth part mm/frame) over the truth's planted pairs of the feet's joints."""
+    rotation = d["cam_from_world"]
+    truth_step = np.diff(d["gt_joints"][:, FEET], axis=0)  # (T-1,4,3) world axes
+    track_step = np.diff(d["joints"][:, FEET], axis=0)
+    planted = np.linalg.norm(truth_step, axis=2) * 1000 < PLANTED_MM
+    if not planted.any():
+        return 0.0, 0.0, 0.0
+    track_depth = np.abs((track_step @ rotation.T)[..., 2])
+    return (1000 * np.linalg.norm(truth_step, axis=2)[planted].mean(), 1000 * np.linalg.norm(track_step, axis=2)[planted].mean(),
+            1000 * track_depth[planted].mean())
 
 
 def gaussian_smooth(x, sigma):
@@ -99,6 +126,13 @@ def main():
         sunk = {"truth": below_floor(d["gt_joints"]), "track": below_floor(d["joints"])}
         print(f"{'':18s} feet below frame 0's floor: " + ", ".join(
             f"{k} {(v > 0.02).sum()} frames beyond 0.02 m, deepest {max(v.max(), 0):.3f} m" for k, v in sunk.items()))
+        depth_track, depth_truth = tracked @ d["cam_from_world"][2], truth @ d["cam_from_world"][2]  # (T,24)
+        slope = lambda joints: np.mean([depth_slope(depth_track[:, j], depth_truth[:, j]) for j in joints])
+        print(f"{'':18s} depth motion kept (slope of the track's on the truth's): legs {slope(LEGS):.2f}, wrists "
+              f"{slope(WRISTS_SMPL):.2f}")
+        truth_mm, track_mm, track_depth_mm = planted_sliding(d)
+        print(f"{'':18s} planted feet's speed, mm/frame: truth {truth_mm:.1f}, track {track_mm:.1f} "
+              f"(along the depth {track_depth_mm:.1f})")
         if "world_landmarks" in d and "gt_landmarks" in d:
             parts = blazepose_depth_errors(d)
             print(f"{'':18s} BlazePose 3D depth error, frame 0 / other frames: " +

@@ -34,6 +34,7 @@ void add_tracker_options(CLI::App* sub, fit::TrackerOptions& t) {
   sub->add_option("--world-weight", t.world_weight, "Weight of the 3D term on BlazePose's metric landmarks (0: off, as in the paper)")->capture_default_str();
   sub->add_option("--world-sigma", t.world_sigma, "Geman-McClure scale of the 3D landmark term, body heights")->capture_default_str();
   sub->add_option("--world-dead-zone", t.world_dead_zone, "Distance, body heights, within which the 3D landmark term does not pull (0: none)")->check(CLI::Range(0.0, 1.0))->capture_default_str();
+  sub->add_option("--world-leg-dead-zone", t.world_leg_dead_zone, "That distance for the legs' points (knees to toes) alone")->check(CLI::Range(0.0, 1.0))->capture_default_str();
   add_switch(sub, "world-leg-depth", t.world_leg_depth,
              "Remove frame 0's depth difference of the legs' 3D landmarks from every frame, turned with the hips' heading");
   sub->add_option("--world-twist-weight", t.world_twist_weight, "Weight of the torso's twist against the 3D landmarks' (a median along time; 0: off)")->capture_default_str();
@@ -51,6 +52,9 @@ void add_tracker_options(CLI::App* sub, fit::TrackerOptions& t) {
   sub->add_option("--twist-weight", t.twist_weight, "Weight of the limit on the torso's twist (hip line against shoulder line, beyond 60 degrees)")->capture_default_str();
   sub->add_option("--floor-weight", t.floor_weight, "Weight of the floor term: the feet's joints below the lowest of them at frame 0 (0: off, the default; MPJPE rises with it, README)")->capture_default_str();
   sub->add_option("--floor-tolerance", t.floor_tolerance, "Body heights the feet may sink below that floor unpenalised")->check(CLI::Range(0.0, 1.0))->capture_default_str();
+  sub->add_option("--still-feet-weight", t.still_feet_weight, "Weight of the still-feet term: heels and toes the video shows planted (still in the image, at the feet's lowest) held still in 3D between frames (0: off)")->capture_default_str();
+  sub->add_option("--still-speed", t.foot_contacts.still_speed, "Image heights per 1/30 s at which a foot point's planted weight is 1/e")->check(CLI::PositiveNumber)->capture_default_str();
+  sub->add_option("--still-height", t.foot_contacts.height_zone, "Metres above the lowest foot point (BlazePose's 3D landmarks) at which that weight is 1/e")->check(CLI::PositiveNumber)->capture_default_str();
   sub->add_option("--arap-weight", t.arap_weight, "Weight of ARAP on the deformed mesh (with offsets)")->capture_default_str();
   add_switch(sub, "offsets", t.offsets, "Per-vertex offsets on the deformed mesh, regularised by ARAP");
   sub->add_option("--converge-window", t.converge_window, "Stop when a window's mean loss is within 0.1% of the last window's (0: never)")->capture_default_str();
@@ -143,7 +147,7 @@ void add_track_commands(CLI::App& app, Commands& commands) {
   tr->add_option("--sequences", b->sequences, "Sequence definition JSON (default: the built-in version 2 set)");
   tr->add_flag("--print-sequences", b->print_sequences, "Print the built-in sequence definition and exit");
   tr->add_option("--methods", b->bench.methods, "atu, per_frame, per_frame_smoothed, no_temporal (no first or second differences), no_acceleration, no_bending, no_pose_prior, "
-                 "no_world, no_world_angles, no_shading, no_filter, no_twist, no_warmup, no_leg_depth, opt_parameters")->capture_default_str();
+                 "no_world, no_world_angles, no_shading, no_filter, no_twist, no_warmup, no_leg_depth, no_still_feet, opt_parameters")->capture_default_str();
   tr->add_option("--max-frames", b->bench.max_frames, "Cut every sequence to this many frames (quick runs)");
   tr->add_option("--width", b->bench.width, "Video and working width")->capture_default_str();
   tr->add_option("--height", b->bench.height, "Video and working height")->capture_default_str();

@@ -122,12 +122,14 @@ fit::TrackerOptions method_options(const std::string& method, const fit::Tracker
     o.trajectory.kind = fit::TrajectoryKind::kPerFrame;
     o.temporal_weight = 0;
     o.acceleration_weight = 0;
+    o.still_feet_weight = 0;
     o.output_smoothing_s = 0;  // no temporal model at all; "smoothed" filters its joints afterwards
   } else if (method == "opt_parameters") {
     o.trajectory.kind = fit::TrajectoryKind::kPerFrame;
   } else if (method == "no_temporal") {  // no temporal regularisation at all (first and second differences)
     o.temporal_weight = 0;
     o.acceleration_weight = 0;
+    o.still_feet_weight = 0;
   } else if (method == "no_acceleration") {
     o.acceleration_weight = 0;
   } else if (method == "no_bending") {
@@ -149,12 +151,14 @@ fit::TrackerOptions method_options(const std::string& method, const fit::Tracker
     o.twist_weight = 0;  // per-joint limits only
   } else if (method == "no_warmup") {
     o.warmup_epochs = 0;  // the full fit from the registration
+  } else if (method == "no_still_feet") {
+    o.still_feet_weight = 0;
   } else if (method == "no_leg_depth") {
     o.world_leg_depth = false;  // the legs' frame-0 depth difference fades like the other points'
   } else {
     fail(ErrorCode::kBadValue, kStage, "", "unknown method '{}' (atu, per_frame, per_frame_smoothed, no_temporal, "
          "no_acceleration, no_bending, no_pose_prior, no_world, no_world_angles, no_shading, no_filter, no_twist, no_warmup, "
-         "no_leg_depth, opt_parameters){}", method, method.find(',') != std::string::npos ? "; separate names with spaces, not commas" : "");
+         "no_leg_depth, no_still_feet, opt_parameters){}", method, method.find(',') != std::string::npos ? "; separate names with spaces, not commas" : "");
   }
   return o;
 }

@@ -62,6 +62,19 @@ TEST(TrackingBenchmark, AnUnknownMethodIsRefusedBeforeAnyWork) {
   }
 }
 
+// The still-feet term is a difference between frames: the per-frame baselines and no_temporal go
+// without it even when atu's options turn it on, the other ablations keep it.
+TEST(TrackingBenchmark, TheStillFeetTermIsTemporalAndOnlyItsAblationAndTheFrameByFrameMethodsDropIt) {
+  fit::TrackerOptions atu;
+  atu.still_feet_weight = 10;
+  for (const char* method : {"per_frame", "per_frame_smoothed", "no_temporal", "no_still_feet"}) {
+    EXPECT_EQ(method_options(method, atu).still_feet_weight, 0.0) << method;
+  }
+  for (const char* method : {"atu", "opt_parameters", "no_bending", "no_leg_depth"}) {
+    EXPECT_EQ(method_options(method, atu).still_feet_weight, 10.0) << method;
+  }
+}
+
 // The benchmark's MakeHuman walk, which BlazePose reads mirrored for a dozen frames before
 // the walker turns away from the camera: the repair must give those frames back their labels.
 TEST(TrackingBenchmark, MakeHumanWalkIsNotReadMirroredBeforeItsTurn) {

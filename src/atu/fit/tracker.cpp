@@ -24,9 +24,9 @@ namespace {
 constexpr const char* kStage = "tracking";
 const char* const kTerms[] = {"joints",     "silhouette", "features", "temporal", "bending",
                               "pose_prior", "arap",       "offsets",  "limits",   "world", "shading",
-                              "acceleration", "world_twist", "world_heading", "floor"};
-constexpr int kTermCount = 15;
-constexpr int64_t kLeftHip = 23, kRightHip = 24;  // BlazePose indices
+                              "acceleration", "world_twist", "world_heading", "floor", "still_feet"};
+constexpr int kTermCount = 16;
+constexpr int64_t kLeftHip = 23, kRightHip = 24, kFirstLegPoint = 25;  // BlazePose indices
 // Mean landmark movement from frame 0 (body heights) at which frame 0's 3D-landmark correction
 // has fallen to 1/e: against each landmark's own movement at 0.1 (the previous rule) it took the
 // development set from 0.0755 to 0.0746 m MPJPE and the walk's head lean from +0.046 to -0.016 m
@@ -263,6 +263,12 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
                    targets.scale, targets.frame0_difference);
     }
   }
+  // The 3D term's dead zone per point, where the legs' differs from the others'.
+  torch::Tensor world_zones;  // (33) body heights, or undefined: one zone for every point
+  if (o.world_leg_dead_zone != o.world_dead_zone) {
+    world_zones = torch::full({33}, o.world_dead_zone, torch::kFloat32);
+    world_zones.slice(0, kFirstLegPoint).fill_(o.world_leg_dead_zone);
+  }
   // Torso angles of the 3D landmarks (fit/world_angle_targets.h).
   WorldAngleTargets observed_twist, observed_heading;
   const auto valid = [&](std::initializer_list<int64_t> points) {
@@ -275,6 +281,20 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
     }
     if (o.world_heading_weight > 0 && valid({23, 24})) {
       observed_heading = make_world_hip_heading_targets(obs.world_landmarks, seen, o.world_angle_window);
+    }
+  }
+
+  // Still feet: which foot points the video shows planted between consecutive frames.
+  torch::Tensor foot_still;  // (T-1,4), columns kFootPoints
+  const torch::Tensor foot_points = torch::tensor(std::vector<int64_t>(kFootPoints.begin(), kFootPoints.end()), torch::kInt64);
+  if (o.still_feet_weight > 0 && T > 1) {
+    if (valid({kFootPoints[0], kFootPoints[1], kFootPoints[2], kFootPoints[3]})) {
+      torch::NoGradGuard no_grad;
+      foot_still = foot_contact_weights(obs.landmarks, obs.camera.height, obs.fps, obs.world_landmarks, o.foot_contacts);
+      spdlog::info("tracking: still feet: {:.0f}% of the heels' and toes' frame pairs read as planted (weight > 0.5)",
+                   100 * (foot_still > 0.5).to(torch::kFloat32).mean().item<double>());
+    } else {
+      spdlog::warn("tracking: {} maps no heels or toes to BlazePose points; the still-feet term is off", model.data().name);
     }
   }
 
@@ -521,7 +541,7 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
         ScopedTimer timer(result.timings, "term world");
         terms[9] = o.world_weight * geman_mcclure_centred_3d(lm_camera, observed_world.index_select(0, frames),
                                                              world_confidence.index_select(0, frames), kLeftHip, kRightHip,
-                                                             o.world_sigma, o.world_dead_zone);
+                                                             o.world_sigma, o.world_dead_zone, world_zones);
       }
       const double angle_zone = o.world_angle_zone_deg * M_PI / 180.0, angle_sigma = kWorldAngleSigmaDeg * M_PI / 180.0;
       if (observed_twist.angle.defined()) {
@@ -615,6 +635,12 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
         ScopedTimer timer(result.timings, "term floor");
         terms[14] = o.floor_weight * floor_penetration(s.points.smpl.index_select(1, floor_joints), floor_height, body_height,
                                                        o.floor_tolerance);
+      }
+      if (foot_still.defined() && B > 1) {
+        ScopedTimer timer(result.timings, "term still feet");
+        // Body heights are the normalised frame's unit.
+        terms[15] = o.still_feet_weight * weighted_displacement(lm.index_select(1, foot_points),
+                                                               foot_still.index_select(0, frames.slice(0, 0, -1)), 1.0);
       }
       if (arap && !warming_up) {
         ScopedTimer timer(result.timings, "term arap");

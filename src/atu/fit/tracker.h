@@ -17,6 +17,7 @@
 //     + w_bend L_ex.ben. + w_theta L_theta (prior latent norm, or |theta - theta_0|^2)
 //     + w_limit L_limits (joint-angle limits, as in registration)
 //     + w_floor L_floor (the feet's joints below frame 0's floor; not in the paper)
+//     + w_still L_still (foot points the video shows planted, held still; not in the paper)
 //     + w_arap ARAP(D(S)) + w_offset |Delta|^2
 // The trajectory's output is smoothed along time before it is returned (not in the paper).
 // Every term is logged and timed; a checkpoint (parameters, Adam's state, the log) is written
@@ -37,6 +38,7 @@
 #include "atu/body/pose_prior.h"
 #include "atu/core/timer.h"
 #include "atu/fit/binding.h"
+#include "atu/fit/foot_contacts.h"
 #include "atu/fit/landmark_fit.h"
 #include "atu/fit/registration.h"
 #include "atu/fit/shading_term.h"
@@ -101,6 +103,8 @@ struct TrackerOptions {
   // unbiased, so the zone drops real information there; README, Tracking). Half the zone,
   // 0.015, took the whole jump to 0.0588 m but the boxing from 0.0533 to 0.0619 m.
   double world_dead_zone = 0.03;
+  // The same zone for the legs' points (knees to toes, BlazePose 25-32) alone, body heights.
+  double world_leg_dead_zone = 0.03;
   // Keep the depth part of frame 0's difference of the legs' 3D landmarks on every frame,
   // turned with the hip line's heading (fit/world_landmark_targets.h; not in the paper):
   // BlazePose's toes lie 0.15-0.21 m behind the truth at frame 0 and mostly stay there. On the
@@ -150,6 +154,14 @@ struct TrackerOptions {
   // than its feet (README, Tracking). For exports where feet through the floor matter more.
   double floor_weight = 0.0;
   double floor_tolerance = 0.01;
+  // Still feet (not in the paper): a heel or toe that the video shows planted from one frame to
+  // the next (fit/foot_contacts.h: still in the image, at the feet's lowest) is held still in
+  // 3D by the weighted squared displacement of the body's point between the two frames, in body
+  // heights (fit::weighted_displacement). One view leaves a planted foot free to slide along its
+  // camera ray, and the depth the 3D term gives it moves with BlazePose's error from frame to
+  // frame. A temporal term: the per-frame baselines go without it.
+  double still_feet_weight = 0.0;
+  FootContactOptions foot_contacts;
   // The trajectory's residuals (pose, rotation, translation) are smoothed along time by a
   // Gaussian of this standard deviation, in seconds, before the output is evaluated (0: off;
   // not in the paper). The MLPs follow some of the landmarks' frame-to-frame jitter, which the

@@ -240,6 +240,44 @@ TEST(Tracker, FloorTermKeepsTheFeetFromSinkingBelowFrameZerosFloor) {
   EXPECT_TRUE(torch::isfinite(kept.mesh_vertices).all().item<bool>());
 }
 
+TEST(Tracker, StillFeetTermHoldsPlantedFeetThatTheThreeDLandmarksMoveInDepth) {
+  auto s = make_sequence(30);
+  if (!s) GTEST_SKIP() << "assimp-testmodels not installed";
+  // A still video (every frame shows frame 0) whose 3D landmarks put the legs' points (25-32)
+  // a different depth each frame, 0.1 m on average (past the 3D term's dead zone): the 2D
+  // landmarks leave the feet free along their camera rays and the 3D term moves them; the
+  // still-feet term holds the heels and toes, which the images show still.
+  TrackingObservations still = s->obs;
+  const int64_t T = still.frames();
+  still.landmarks = s->obs.landmarks.slice(0, 0, 1).expand({T, 33, 3}).contiguous();
+  still.world_landmarks = s->obs.world_landmarks.slice(0, 0, 1).expand({T, 33, 3}).contiguous();
+  torch::manual_seed(11);
+  still.world_landmarks.slice(1, 25).select(2, 2).add_(0.12 * torch::randn({T, 8}));
+  still.world_landmarks[0] = s->obs.world_landmarks[0];
+  TrackerOptions o = quick_options();
+  o.world_weight = 0.2;
+  o.world_leg_depth = false;
+  o.warmup_epochs = 100;  // the landmark warm-up alone (nothing rendered, so quick), then one full step
+  o.iterations = 1;
+  const TrackingResult free = track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, still, nullptr, o);
+  o.still_feet_weight = 10.0;
+  const TrackingResult held = track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, still, nullptr, o);
+  std::vector<int64_t> feet;
+  for (const char* name : {"left_ankle", "right_ankle", "left_foot", "right_foot"}) feet.push_back(body::smpl_joint_index(name));
+  const auto sliding = [&](const TrackingResult& r) {  // mean frame-to-frame displacement of the feet's joints
+    const torch::Tensor f = r.body_joints.index_select(1, torch::tensor(feet, torch::kInt64));
+    return (f.slice(0, 1) - f.slice(0, 0, -1)).norm(2, -1).mean().item<double>();
+  };
+  std::printf("feet's mean displacement per frame (normalised units): without the still-feet term %.4f, with it %.4f\n",
+              sliding(free), sliding(held));
+  EXPECT_GT(sliding(free), 0.002);
+  EXPECT_LT(sliding(held), 0.5 * sliding(free));
+  EXPECT_EQ(held.log.back().terms[15].first, "still_feet");
+  EXPECT_TRUE(held.timings.entries().count("term still feet"));
+  EXPECT_FALSE(free.timings.entries().count("term still feet"));
+  EXPECT_TRUE(torch::isfinite(held.mesh_vertices).all().item<bool>());
+}
+
 // Acceleration error as the benchmark computes it (second differences of pelvis-relative
 // joints), in normalised units per frame^2, from frame 1 on (frame 0 is the rest pose, the
 // clip starts at frame 1).

@@ -17,13 +17,17 @@ torch::Tensor geman_mcclure_landmarks(const torch::Tensor& projected, const torc
 
 torch::Tensor geman_mcclure_centred_3d(const torch::Tensor& model, const torch::Tensor& observed,
                                        const torch::Tensor& confidence, int64_t left_hip, int64_t right_hip, double sigma,
-                                       double dead_zone) {
+                                       double dead_zone, const torch::Tensor& point_zones) {
   const auto centred = [&](const torch::Tensor& x) {
     return x - 0.5 * (x.select(1, left_hip) + x.select(1, right_hip)).unsqueeze(1);
   };
   torch::Tensor r2 = (centred(model) - centred(observed)).pow(2).sum(-1);
   // The clamp keeps sqrt's gradient finite at r = 0 (inside the zone, where none flows).
-  if (dead_zone > 0) r2 = (r2.clamp_min(1e-12).sqrt() - dead_zone).clamp_min(0).pow(2);
+  if (point_zones.defined()) {
+    r2 = (r2.clamp_min(1e-12).sqrt() - point_zones.to(r2.scalar_type()).view({1, -1})).clamp_min(0).pow(2);
+  } else if (dead_zone > 0) {
+    r2 = (r2.clamp_min(1e-12).sqrt() - dead_zone).clamp_min(0).pow(2);
+  }
   const torch::Tensor rho = r2 / (r2 + sigma * sigma);
   const torch::Tensor total = confidence.sum();
   if (total.item<double>() <= 0) return (model * 0).sum();
@@ -45,6 +49,12 @@ torch::Tensor angle_beyond_zone(const torch::Tensor& angle, const torch::Tensor&
 torch::Tensor floor_penetration(const torch::Tensor& points, double floor, double height, double tolerance, int64_t up_axis) {
   const torch::Tensor below = ((floor - points.select(-1, up_axis)) / height - tolerance).clamp_min(0);
   return below.pow(2).mean();
+}
+
+torch::Tensor weighted_displacement(const torch::Tensor& points, const torch::Tensor& still, double height) {
+  if (points.size(0) < 2) return (points * 0).sum();
+  const torch::Tensor step = (points.slice(0, 1) - points.slice(0, 0, -1)) / height;  // (B-1,K,3)
+  return (still.to(points.scalar_type()) * step.pow(2).sum(-1)).mean();
 }
 
 torch::Tensor silhouette_bce(const torch::Tensor& alpha, const torch::Tensor& target) {

@@ -21,10 +21,11 @@ torch::Tensor geman_mcclure_landmarks(const torch::Tensor& projected, const torc
 // centred on the midpoint of its points left_hip and right_hip, weighted by confidence (B,K)
 // and averaged over the confident points. Zero when nothing is observed. With dead_zone > 0
 // (body heights) rho takes r - dead_zone instead, and zero within it: the term then leaves
-// alone what lies within the targets' bias and pulls only on points far off.
+// alone what lies within the targets' bias and pulls only on points far off. point_zones (K),
+// when defined, gives each point its own zone instead (body heights, >= 0).
 torch::Tensor geman_mcclure_centred_3d(const torch::Tensor& model, const torch::Tensor& observed,
                                        const torch::Tensor& confidence, int64_t left_hip, int64_t right_hip, double sigma,
-                                       double dead_zone = 0);
+                                       double dead_zone = 0, const torch::Tensor& point_zones = {});
 
 // Angle term beyond a zone: of e = max(0, |wrap(angle - target)| - zone) per frame, e^2, or
 // with sigma > 0 the Geman-McClure e^2 / (e^2 + sigma^2), weighted by confidence and averaged
@@ -42,6 +43,12 @@ torch::Tensor angle_beyond_zone(const torch::Tensor& angle, const torch::Tensor&
 // paper): its feet may not sink below the frame-0 feet's floor, which a single view cannot
 // tell from a foot set back along its camera ray.
 torch::Tensor floor_penetration(const torch::Tensor& points, double floor, double height, double tolerance, int64_t up_axis = 1);
+
+// Still points: the squared displacement of points (B,K,3) of B consecutive frames from frame
+// t to t+1, in units of `height` (the points' units per body height), weighted by still (B-1,K)
+// in [0,1] and averaged over the B-1 pairs and K points. The tracker's still-feet term (not in
+// the paper), with fit::foot_contact_weights: a planted foot stays where it is. Zero for B < 2.
+torch::Tensor weighted_displacement(const torch::Tensor& points, const torch::Tensor& still, double height);
 
 // Mean binary cross-entropy between a soft silhouette alpha (B,H,W) and a target mask in
 // [0,1] (B,H,W) (eq. silhouette), with alpha clamped away from 0 and 1.

@@ -84,6 +84,17 @@ TEST(TrackingLosses, CentredGemanMcClureDeadZoneIgnoresNearPointsAndShiftsFarOne
   const torch::Tensor p = (observed + torch::randn({2, 6, 3}, torch::kFloat64) * 0.1).requires_grad_(true);
   expect_gradient_matches_finite_differences(
       [&](const torch::Tensor& x) { return geman_mcclure_centred_3d(x, observed, c, 0, 1, 0.05, 0.03); }, p);
+
+  // A zone per point: point 3's own zone of 0.2 takes in the far point (0.15 off); 0.1 leaves
+  // 0.05 of it, rho 1/5; the scalar zone is then not read.
+  torch::Tensor zones = torch::full({6}, 0.05, torch::kFloat64);
+  zones[3] = 0.2;
+  EXPECT_NEAR(geman_mcclure_centred_3d(far, observed, one, 0, 1, 0.1, 0.05, zones).item<double>(), 0.0, 1e-12);
+  zones[3] = 0.1;
+  EXPECT_NEAR(geman_mcclure_centred_3d(far, observed, one, 0, 1, 0.1, 0.9, zones).item<double>(), 0.2, 1e-9);
+  expect_gradient_matches_finite_differences(
+      [&](const torch::Tensor& x) { return geman_mcclure_centred_3d(x, observed, c, 0, 1, 0.05, 0.0, zones * 0.3); },
+      p.detach().clone().requires_grad_(true));
 }
 
 TEST(TrackingLosses, AngleBeyondZoneWrapsAndHasFiniteDifferenceGradients) {
@@ -112,6 +123,31 @@ TEST(TrackingLosses, AngleBeyondZoneWrapsAndHasFiniteDifferenceGradients) {
   EXPECT_LT(pull(3.0), 0.05 * pull(0.6));
   const torch::Tensor b = a.detach().clone().requires_grad_(true);  // a holds the first check's gradient
   expect_gradient_matches_finite_differences([&](const torch::Tensor& x) { return angle_beyond_zone(x, target, c, 0.1, 0.5); }, b);
+}
+
+TEST(TrackingLosses, WeightedDisplacementPullsOnlyStillPointsBetweenTheirFrames) {
+  // Two points over three frames: point 0 moves 0.1 then 0.2 along x, point 1 0.3 along y then stays.
+  const torch::Tensor p = torch::tensor({0.0, 0.0, 0.0, 1.0, 0.0, 0.0,  //
+                                         0.1, 0.0, 0.0, 1.0, 0.3, 0.0,  //
+                                         0.3, 0.0, 0.0, 1.0, 0.3, 0.0},
+                                        torch::kFloat64)
+                            .view({3, 2, 3});
+  const torch::Tensor still = torch::tensor({1.0, 0.0, 1.0, 1.0}, torch::kFloat64).view({2, 2});
+  // (1 * 0.01 + 0 * 0.09 + 1 * 0.04 + 1 * 0) / 4 pairs-and-points, at height 1; a height 2 quarters it.
+  EXPECT_NEAR(weighted_displacement(p, still, 1.0).item<double>(), 0.05 / 4, 1e-12);
+  EXPECT_NEAR(weighted_displacement(p, still, 2.0).item<double>(), 0.05 / 16, 1e-12);
+  EXPECT_EQ(weighted_displacement(p, torch::zeros({2, 2}, torch::kFloat64), 1.0).item<double>(), 0.0);
+  EXPECT_EQ(weighted_displacement(p.slice(0, 0, 1), still.slice(0, 0, 0), 1.0).item<double>(), 0.0);
+  const torch::Tensor x = p.clone().requires_grad_(true);
+  weighted_displacement(x, still, 1.0).backward();
+  // Point 1 has weight 0 from frame 0 to 1, so nothing pulls its frame 0; point 0's middle frame
+  // is pulled both ways, towards frame 2 harder (twice the distance).
+  EXPECT_EQ(x.grad()[0][1].abs().sum().item<double>(), 0.0);
+  EXPECT_LT(x.grad()[1][0][0].item<double>(), 0.0);
+  torch::manual_seed(4);
+  const torch::Tensor q = torch::randn({4, 3, 3}, torch::kFloat64).requires_grad_(true);
+  const torch::Tensor w = torch::rand({3, 3}, torch::kFloat64);
+  expect_gradient_matches_finite_differences([&](const torch::Tensor& y) { return weighted_displacement(y, w, 1.7); }, q);
 }
 
 TEST(TrackingLosses, FloorPenetrationPullsOnlyPointsBelowTheFloorBeyondTheTolerance) {
