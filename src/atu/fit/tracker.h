@@ -104,6 +104,8 @@ struct TrackerOptions {
   // 0.015, took the whole jump to 0.0588 m but the boxing from 0.0533 to 0.0619 m.
   double world_dead_zone = 0.03;
   // The same zone for the legs' points (knees to toes, BlazePose 25-32) alone, body heights.
+  // 0.015 took the benchmark's MPJPE from 0.0572 to 0.0571 m at seed 0 and four of its
+  // sequences 4.4 mm worse in sum at seed 1 (docs/tracking-history.md), so it stays the others'.
   double world_leg_dead_zone = 0.03;
   // Keep the depth part of frame 0's difference of the legs' 3D landmarks on every frame,
   // turned with the hip line's heading (fit/world_landmark_targets.h; not in the paper):
