@@ -1,10 +1,15 @@
 #include "atu/fit/foot_contacts.h"
 
 #include <cmath>
+#include <vector>
 
 #include "atu/core/error.h"
 
 namespace atu::fit {
+
+torch::Tensor foot_point_indices() {
+  return torch::tensor(std::vector<int64_t>(kFootPoints.begin(), kFootPoints.end()), torch::kInt64);
+}
 
 torch::Tensor foot_contact_weights(const torch::Tensor& landmarks, double image_height, double fps, const torch::Tensor& world,
                                    const FootContactOptions& o) {
@@ -16,7 +21,7 @@ torch::Tensor foot_contact_weights(const torch::Tensor& landmarks, double image_
   }
   const int64_t T = landmarks.size(0);
   if (T < 2) return torch::zeros({0, 4}, torch::kFloat32);
-  const torch::Tensor points = torch::tensor(std::vector<int64_t>(kFootPoints.begin(), kFootPoints.end()), torch::kInt64);
+  const torch::Tensor points = foot_point_indices();
   const torch::Tensor feet = landmarks.to(torch::kFloat64).index_select(1, points);  // (T,4,3)
   const torch::Tensor xy = feet.slice(2, 0, 2), confidence = feet.select(2, 2).clamp(0, 1);
   // Image heights per 1/30 s.
@@ -24,7 +29,7 @@ torch::Tensor foot_contact_weights(const torch::Tensor& landmarks, double image_
   torch::Tensor weight = torch::exp(-(speed / o.still_speed).pow(2)) *
                          torch::minimum(confidence.slice(0, 1), confidence.slice(0, 0, -1));
   if (world.defined()) {
-    if (world.dim() != 3 || world.size(0) != T || world.size(1) != 33 || world.size(2) < 2) {
+    if (world.dim() != 3 || world.size(0) != T || world.size(1) != 33 || world.size(2) != 3) {
       fail(ErrorCode::kBadValue, "tracking", "", "foot contacts: world landmarks must be (T,33,3) like the image landmarks");
     }
     const torch::Tensor y = world.to(torch::kFloat64).index_select(1, points).select(2, 1);  // (T,4), +y down

@@ -21,6 +21,8 @@ namespace atu::fit {
 
 // The foot points, in the order of foot_contact_weights' columns.
 constexpr std::array<int64_t, 4> kFootPoints = {29, 30, 31, 32};  // left heel, right heel, left toe, right toe
+// kFootPoints as an index tensor (4) int64, for index_select.
+torch::Tensor foot_point_indices();
 
 struct FootContactOptions {
   // Image speed at which a point's weight is exp(-1), in image heights per 1/30 s (so the

@@ -286,7 +286,7 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
 
   // Still feet: which foot points the video shows planted between consecutive frames.
   torch::Tensor foot_still;  // (T-1,4), columns kFootPoints
-  const torch::Tensor foot_points = torch::tensor(std::vector<int64_t>(kFootPoints.begin(), kFootPoints.end()), torch::kInt64);
+  const torch::Tensor foot_points = foot_point_indices();
   if (o.still_feet_weight > 0 && T > 1) {
     if (valid({kFootPoints[0], kFootPoints[1], kFootPoints[2], kFootPoints[3]})) {
       torch::NoGradGuard no_grad;

@@ -23,10 +23,11 @@ torch::Tensor geman_mcclure_centred_3d(const torch::Tensor& model, const torch::
   };
   torch::Tensor r2 = (centred(model) - centred(observed)).pow(2).sum(-1);
   // The clamp keeps sqrt's gradient finite at r = 0 (inside the zone, where none flows).
+  const auto beyond = [&](const auto& zone) { return (r2.clamp_min(1e-12).sqrt() - zone).clamp_min(0).pow(2); };
   if (point_zones.defined()) {
-    r2 = (r2.clamp_min(1e-12).sqrt() - point_zones.to(r2.scalar_type()).view({1, -1})).clamp_min(0).pow(2);
+    r2 = beyond(point_zones.to(r2.scalar_type()).view({1, -1}));
   } else if (dead_zone > 0) {
-    r2 = (r2.clamp_min(1e-12).sqrt() - dead_zone).clamp_min(0).pow(2);
+    r2 = beyond(dead_zone);
   }
   const torch::Tensor rho = r2 / (r2 + sigma * sigma);
   const torch::Tensor total = confidence.sum();
