@@ -35,6 +35,8 @@ void add_tracker_options(CLI::App* sub, fit::TrackerOptions& t) {
   sub->add_option("--world-sigma", t.world_sigma, "Geman-McClure scale of the 3D landmark term, body heights")->capture_default_str();
   sub->add_option("--world-dead-zone", t.world_dead_zone, "Distance, body heights, within which the 3D landmark term does not pull (0: none)")->check(CLI::Range(0.0, 1.0))->capture_default_str();
   sub->add_option("--world-leg-dead-zone", t.world_leg_dead_zone, "That distance for the legs' points (knees to toes) alone")->check(CLI::Range(0.0, 1.0))->capture_default_str();
+  add_switch(sub, "limb-bias", t.landmark_bias_follows_limbs,
+             "Hold frame 0's landmark bias of the limbs' points in their limb's image frame rather than fixed in the image");
   add_switch(sub, "world-leg-depth", t.world_leg_depth,
              "Remove frame 0's depth difference of the legs' 3D landmarks from every frame, turned with the hips' heading");
   sub->add_option("--world-twist-weight", t.world_twist_weight, "Weight of the torso's twist against the 3D landmarks' (a median along time; 0: off)")->capture_default_str();
@@ -43,6 +45,7 @@ void add_tracker_options(CLI::App* sub, fit::TrackerOptions& t) {
   sub->add_option("--world-angle-window", t.world_angle_window, "Frames of the median of the 3D landmarks' angles (odd)")->check(CLI::Range(1, 301))->capture_default_str();
   sub->add_option("--silhouette-weight", t.silhouette_weight, "Weight of the silhouette term")->capture_default_str();
   sub->add_option("--shading-weight", t.shading_weight, "Weight of the shading term: the mesh in the conditioning look against the frames' grey levels (0: off, as in the paper)")->capture_default_str();
+  sub->add_option("--shading-leg-weight", t.shading_leg_weight, "How much more the shading residual counts on the legs (1: as everywhere)")->check(CLI::NonNegativeNumber)->capture_default_str();
   sub->add_option("--temporal-weight", t.temporal_weight, "Weight of the temporal term")->capture_default_str();
   sub->add_option("--acceleration-weight", t.acceleration_weight, "Weight of the second differences of 3D joints and translation, per (1/30 s)^2 (0: off, as in the paper)")->capture_default_str();
   sub->add_option("--output-smoothing", t.output_smoothing_s, "Standard deviation, seconds, of the Gaussian that smooths the tracked trajectory along time (0: off, as in the paper)")->check(CLI::Range(0.0, 10.0))->capture_default_str();
@@ -147,7 +150,7 @@ void add_track_commands(CLI::App& app, Commands& commands) {
   tr->add_option("--sequences", b->sequences, "Sequence definition JSON (default: the built-in version 2 set)");
   tr->add_flag("--print-sequences", b->print_sequences, "Print the built-in sequence definition and exit");
   tr->add_option("--methods", b->bench.methods, "atu, per_frame, per_frame_smoothed, no_temporal (no first or second differences), no_acceleration, no_bending, no_pose_prior, "
-                 "no_world, no_world_angles, no_shading, no_filter, no_twist, no_warmup, no_leg_depth, no_still_feet, opt_parameters")->capture_default_str();
+                 "no_world, no_world_angles, no_shading, no_filter, no_twist, no_warmup, no_leg_depth, no_limb_bias, no_still_feet, opt_parameters")->capture_default_str();
   tr->add_option("--max-frames", b->bench.max_frames, "Cut every sequence to this many frames (quick runs)");
   tr->add_option("--width", b->bench.width, "Video and working width")->capture_default_str();
   tr->add_option("--height", b->bench.height, "Video and working height")->capture_default_str();

@@ -153,12 +153,14 @@ fit::TrackerOptions method_options(const std::string& method, const fit::Tracker
     o.warmup_epochs = 0;  // the full fit from the registration
   } else if (method == "no_still_feet") {
     o.still_feet_weight = 0;
+  } else if (method == "no_limb_bias") {
+    o.landmark_bias_follows_limbs = false;  // frame 0's landmark bias fixed in the image for every point
   } else if (method == "no_leg_depth") {
     o.world_leg_depth = false;  // the legs' frame-0 depth difference fades like the other points'
   } else {
     fail(ErrorCode::kBadValue, kStage, "", "unknown method '{}' (atu, per_frame, per_frame_smoothed, no_temporal, "
          "no_acceleration, no_bending, no_pose_prior, no_world, no_world_angles, no_shading, no_filter, no_twist, no_warmup, "
-         "no_leg_depth, no_still_feet, opt_parameters){}", method, method.find(',') != std::string::npos ? "; separate names with spaces, not commas" : "");
+         "no_leg_depth, no_limb_bias, no_still_feet, opt_parameters){}", method, method.find(',') != std::string::npos ? "; separate names with spaces, not commas" : "");
   }
   return o;
 }

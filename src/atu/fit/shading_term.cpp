@@ -1,5 +1,12 @@
 #include "atu/fit/shading_term.h"
 
+#include <algorithm>
+#include <vector>
+
+#include "atu/body/joint_names.h"
+#include "atu/body/point_maps.h"
+#include "atu/core/error.h"
+
 #include "atu/render/interpolate.h"
 #include "atu/render/project.h"
 
@@ -14,12 +21,20 @@ torch::Tensor vertex_normals(const torch::Tensor& vertices, const torch::Tensor&
 }
 
 LambertRender render_lambert(const torch::Tensor& vertices, const torch::Tensor& faces, const render::Camera& camera,
-                             int height, int width, const render::ShadeOptions& shade) {
+                             int height, int width, const render::ShadeOptions& shade,
+                             const torch::Tensor& vertex_weight) {
   const torch::Tensor R = render::cam_from_world_rotations({camera}, 1, vertices.options())[0];  // (3,3)
   const torch::Tensor t = torch::tensor({camera.cam_from_world_translation.x(), camera.cam_from_world_translation.y(),
                                          camera.cam_from_world_translation.z()}).to(vertices.scalar_type());
   const torch::Tensor normals_in_cam = torch::matmul(vertex_normals(vertices, faces), R.t());  // (B,V,3)
-  const render::Interpolated r = render::interpolate(vertices, faces, {camera}, height, width, normals_in_cam);
+  // The weight rides along as a fourth channel, without gradient.
+  const bool weighted = vertex_weight.defined();
+  const torch::Tensor attributes =
+      weighted ? torch::cat({normals_in_cam, vertex_weight.to(vertices.scalar_type()).view({1, -1, 1})
+                                                 .expand({normals_in_cam.size(0), -1, 1})},
+                            -1)
+               : normals_in_cam;
+  const render::Interpolated r = render::interpolate(vertices, faces, {camera}, height, width, attributes);
   // Which side of each face the camera sees, as render_shaded decides it: the face normal
   // against the viewing ray to a corner.
   torch::Tensor side;
@@ -35,10 +50,12 @@ LambertRender render_lambert(const torch::Tensor& vertices, const torch::Tensor&
   }
   const Eigen::Vector3f l = shade.light_in_cam.normalized();
   const torch::Tensor light = torch::tensor({l.x(), l.y(), l.z()}).to(vertices.scalar_type());
-  const torch::Tensor n = r.image;  // (B,h,w,3)
+  const torch::Tensor n = weighted ? r.image.slice(-1, 0, 3) : r.image;  // (B,h,w,3)
   const torch::Tensor lambert = torch::relu(side * (n * light).sum(-1) / n.norm(2, -1).clamp_min(1e-8));
   const torch::Tensor covered = r.mask.to(vertices.scalar_type());
-  return {shade.albedo * (shade.ambient + (1 - shade.ambient) * lambert) * covered, r.mask};
+  LambertRender out{shade.albedo * (shade.ambient + (1 - shade.ambient) * lambert) * covered, r.mask, {}};
+  if (weighted) out.weight = r.image.select(-1, 3).detach();
+  return out;
 }
 
 torch::Tensor shading_loss(const torch::Tensor& vertices, const torch::Tensor& faces, const render::Camera& camera,
@@ -71,8 +88,36 @@ torch::Tensor shading_loss(const LambertRender& r, const torch::Tensor& observed
   const double c = o.charbonnier;
   const torch::Tensor residual = ((predicted - observed_intensity).pow(2) + c * c).sqrt() - c;
   const torch::Tensor used = (count >= 16).to(residual.scalar_type());  // (B)
-  const torch::Tensor per_frame = (residual * valid).sum({1, 2}) / count.clamp_min(1);
+  const torch::Tensor counted = r.weight.defined() ? valid * r.weight : valid;
+  const torch::Tensor per_frame = (residual * counted).sum({1, 2}) / count.clamp_min(1);
   return (per_frame * used).sum() / used.sum().clamp_min(1);
+}
+
+torch::Tensor leg_shading_weights(const body::BodyModelData& data, const Binding& binding, double leg_weight) {
+  if (!(leg_weight >= 0)) fail(ErrorCode::kBadValue, "tracking", "", "the legs' shading weight must be >= 0, not {}", leg_weight);
+  std::vector<char> leg(data.num_joints(), 0);
+  for (const char* hip : {"left_hip", "right_hip"}) {
+    const int j = body::model_joint_of_smpl(data, body::smpl_joint_index(hip));
+    if (j >= 0) leg[j] = 1;
+  }
+  for (int j = 0; j < data.num_joints(); ++j) {
+    if (data.parents[j] >= 0 && leg[data.parents[j]]) leg[j] = 1;  // parents[j] < j
+  }
+  std::vector<float> body_leg(data.num_vertices(), 0.0f);
+  for (int v = 0; v < data.num_vertices(); ++v) {
+    for (int j = 0; j < data.num_joints(); ++j) {
+      if (leg[j]) body_leg[v] += data.skinning_weights(v, j);
+    }
+  }
+  const int64_t V = static_cast<int64_t>(binding.face.size());
+  torch::Tensor weight = torch::empty({V}, torch::kFloat32);
+  auto w = weight.accessor<float, 1>();
+  for (int64_t v = 0; v < V; ++v) {
+    double share = 0;
+    for (int k = 0; k < 3; ++k) share += binding.barycentric(v, k) * body_leg[data.faces(binding.face[v], k)];
+    w[v] = static_cast<float>(1.0 + (leg_weight - 1.0) * std::clamp(share, 0.0, 1.0));
+  }
+  return weight;
 }
 
 }  // namespace atu::fit

@@ -14,6 +14,8 @@
 
 #include <torch/torch.h>
 
+#include "atu/body/body_model_data.h"
+#include "atu/fit/binding.h"
 #include "atu/render/camera.h"
 #include "atu/render/shade.h"
 
@@ -32,15 +34,20 @@ torch::Tensor vertex_normals(const torch::Tensor& vertices, const torch::Tensor&
 struct LambertRender {
   torch::Tensor intensity;  // (B,h,w) grey in [0,1], 0 where empty
   torch::Tensor mask;       // (B,h,w) bool: covered pixels (render::render_mask's, from the same rasterizer)
+  torch::Tensor weight;     // (B,h,w) the vertices' weights interpolated, or undefined (every pixel 1)
 };
 
 // The conditioning look without antialiasing: smooth normals, two-sided (a face seen from
-// behind is lit as its front), headlight in the camera frame. vertices (B,V,3) world.
+// behind is lit as its front), headlight in the camera frame. vertices (B,V,3) world;
+// vertex_weight (V) float32 >= 0, when defined, is interpolated into the render's weight (how
+// much each pixel's residual counts in shading_loss; no gradient).
 LambertRender render_lambert(const torch::Tensor& vertices, const torch::Tensor& faces, const render::Camera& camera,
-                             int height, int width, const render::ShadeOptions& shade);
+                             int height, int width, const render::ShadeOptions& shade,
+                             const torch::Tensor& vertex_weight = {});
 
 // The term: mean Charbonnier residual over pixels covered by the render and inside the
-// observed silhouette, frames with fewer than 16 such pixels left out. vertices (B,V,3)
+// observed silhouette (each times the render's weight where it has one), frames with fewer
+// than 16 such pixels left out. vertices (B,V,3)
 // world; observed_intensity (B,h,w) and observed_silhouette (B,h,w) float32 in [0,1].
 torch::Tensor shading_loss(const torch::Tensor& vertices, const torch::Tensor& faces, const render::Camera& camera,
                            const torch::Tensor& observed_intensity, const torch::Tensor& observed_silhouette,
@@ -50,5 +57,11 @@ torch::Tensor shading_loss(const torch::Tensor& vertices, const torch::Tensor& f
 // the silhouette term's debiasing).
 torch::Tensor shading_loss(const LambertRender& render, const torch::Tensor& observed_intensity,
                            const torch::Tensor& observed_silhouette, const ShadingTermOptions& options = {});
+
+// The tracker's weights of the shading residual per mesh vertex (TrackerOptions::
+// shading_leg_weight): (V) float32, 1 + (leg_weight - 1) times the share of the vertex's bound
+// body point skinned to the hips and the joints below them (the binding's barycentrics of its
+// face's corners, the share clamped to [0,1]). leg_weight >= 0.
+torch::Tensor leg_shading_weights(const body::BodyModelData& body, const Binding& binding, double leg_weight);
 
 }  // namespace atu::fit

@@ -1,8 +1,12 @@
 #include "atu/fit/shading_term.h"
 
+#include <algorithm>
+
 #include <gtest/gtest.h>
 
+#include "atu/body/default_body.h"
 #include "atu/body/rotation.h"
+#include "atu/core/error.h"
 #include "atu/fit/finite_differences_testing.h"
 #include "atu/geometry/primitives.h"
 #include "atu/render/shade.h"
@@ -46,6 +50,23 @@ Scene box_scene(int width, int height) {
   return s;
 }
 
+// The box in the conditioning look without supersampling, its silhouette, and the term's
+// options with that look.
+struct ShadedBox {
+  Scene scene;
+  torch::Tensor observed, silhouette;  // (1,64,48)
+  ShadingTermOptions options;
+};
+
+ShadedBox shaded_box() {
+  ShadedBox b;
+  b.scene = box_scene(48, 64);
+  b.options.shade.supersample = 1;
+  b.observed = grey_of(render::render_shaded(b.scene.mesh.vertices, b.scene.mesh.faces, b.scene.camera, b.options.shade));
+  b.silhouette = (b.observed < 0.999).to(torch::kFloat32);
+  return b;
+}
+
 TEST(ShadingTerm, VertexNormalsOfASpherePointOutwards) {
   const geometry::TriangleMesh sphere = geometry::make_uv_sphere(Eigen::Vector3f(0.1f, 0.2f, 0.3f), 0.5f, 12, 16);
   const torch::Tensor v = tensor_of(sphere.vertices);
@@ -82,13 +103,10 @@ TEST(ShadingTerm, LambertRenderMatchesTheConditioningRenderAndIsTwoSided) {
 }
 
 TEST(ShadingTerm, ZeroForTheMeshItselfAndLargerWhenItTurns) {
-  const Scene s = box_scene(48, 64);
-  render::ShadeOptions shade;
-  shade.supersample = 1;
-  const torch::Tensor observed = grey_of(render::render_shaded(s.mesh.vertices, s.mesh.faces, s.camera, shade));
-  const torch::Tensor silhouette = (observed < 0.999).to(torch::kFloat32);
-  ShadingTermOptions o;
-  o.shade = shade;
+  const ShadedBox box = shaded_box();
+  const Scene& s = box.scene;
+  const torch::Tensor &observed = box.observed, &silhouette = box.silhouette;
+  const ShadingTermOptions& o = box.options;
   const torch::Tensor v = tensor_of(s.mesh.vertices), f = faces_of(s.mesh.faces);
   const double at_truth = shading_loss(v, f, s.camera, observed, silhouette, o).item<double>();
   // Turned 15 degrees about the vertical: nearly the same silhouette, other shading.
@@ -101,6 +119,73 @@ TEST(ShadingTerm, ZeroForTheMeshItselfAndLargerWhenItTurns) {
   EXPECT_LT(shading_loss(v, f, s.camera, 0.7 * observed + 0.1, silhouette, o).item<double>(), 2e-3);
   // Nothing inside: zero, not NaN.
   EXPECT_EQ(shading_loss(v, f, s.camera, observed, torch::zeros_like(silhouette), o).item<double>(), 0.0);
+}
+
+// Vertex weights scale each pixel's residual: ones change nothing, the top half's vertices
+// weighted 3 count the pixels they cover three times, and the intensity is the unweighted one.
+TEST(ShadingTerm, VertexWeightsScaleThePixelsTheyCover) {
+  const ShadedBox box = shaded_box();
+  const render::Camera& camera = box.scene.camera;
+  const render::ShadeOptions& shade = box.options.shade;
+  const torch::Tensor f = faces_of(box.scene.mesh.faces);
+  const torch::Tensor R = body::axis_angle_to_matrix(torch::tensor({{0.0f, 0.26f, 0.0f}}))[0];
+  const torch::Tensor turned = torch::matmul(tensor_of(box.scene.mesh.vertices), R.t());
+  const int64_t V = turned.size(1);
+  const LambertRender plain = render_lambert(turned, f, camera, 64, 48, shade);
+  const LambertRender ones = render_lambert(turned, f, camera, 64, 48, shade, torch::ones({V}));
+  EXPECT_FALSE(plain.weight.defined());
+  EXPECT_TRUE(torch::equal(plain.intensity, ones.intensity));
+  const auto loss = [&](const LambertRender& r) {
+    return shading_loss(r, box.observed, box.silhouette, box.options).item<double>();
+  };
+  const double unweighted = loss(plain);
+  EXPECT_NEAR(loss(ones), unweighted, 1e-7 + 1e-6 * unweighted);
+  EXPECT_NEAR(loss(render_lambert(turned, f, camera, 64, 48, shade, torch::full({V}, 3.0f))), 3 * unweighted,
+              1e-6 + 1e-5 * unweighted);
+  // The box's upper vertices (y > 0) weighted 3: every weight between 1 and 3, the top's pixels 3.
+  const torch::Tensor upper = (turned[0].select(1, 1) > 0).to(torch::kFloat32);
+  const LambertRender half = render_lambert(turned, f, camera, 64, 48, shade, 1 + 2 * upper);
+  const torch::Tensor w = half.weight.masked_select(half.mask);
+  EXPECT_GE(w.min().item<double>(), 1 - 1e-5);
+  EXPECT_LE(w.max().item<double>(), 3 + 1e-5);
+  EXPECT_NEAR(w.max().item<double>(), 3, 1e-3);
+  const double weighted = loss(half);
+  EXPECT_GT(weighted, unweighted);
+  EXPECT_LT(weighted, 3 * unweighted);
+}
+
+// On the default body bound to itself (each vertex on a face of its own, one-hot): the soles
+// weigh the legs' weight, the head 1, and a weight of 1 leaves every vertex at 1.
+TEST(ShadingTerm, LegWeightsFollowTheSkinningToTheHips) {
+  const body::BodyModelData body = body::default_body();
+  Binding self;
+  self.face.assign(body.num_vertices(), -1);
+  self.barycentric = MatX3f::Zero(body.num_vertices(), 3);
+  for (int f = 0; f < body.faces.rows(); ++f) {
+    for (int k = 0; k < 3; ++k) {
+      const int v = body.faces(f, k);
+      if (self.face[v] >= 0) continue;
+      self.face[v] = f;
+      self.barycentric(v, k) = 1;
+    }
+  }
+  self.offset.assign(body.num_vertices(), 0.0f);
+  ASSERT_TRUE(std::all_of(self.face.begin(), self.face.end(), [](int f) { return f >= 0; }));
+  const torch::Tensor w = leg_shading_weights(body, self, 4.0);
+  ASSERT_EQ(w.size(0), body.num_vertices());
+  Eigen::Index lowest = 0, highest = 0;
+  body.template_vertices.col(1).minCoeff(&lowest);
+  body.template_vertices.col(1).maxCoeff(&highest);
+  EXPECT_NEAR(w[lowest].item<double>(), 4.0, 1e-5);
+  EXPECT_NEAR(w[highest].item<double>(), 1.0, 1e-5);
+  EXPECT_GE(w.min().item<double>(), 1 - 1e-5);
+  EXPECT_LE(w.max().item<double>(), 4 + 1e-5);
+  const double legs = (w > 2.5).to(torch::kFloat32).mean().item<double>();
+  std::printf("default body: %.0f%% of the vertices weigh more than 2.5\n", 100 * legs);
+  EXPECT_GT(legs, 0.15);
+  EXPECT_LT(legs, 0.5);
+  EXPECT_LT((leg_shading_weights(body, self, 1.0) - 1).abs().max().item<double>(), 1e-6);
+  EXPECT_THROW(leg_shading_weights(body, self, -1.0), Error);
 }
 
 TEST(ShadingTerm, GradientMatchesFiniteDifferences) {

@@ -11,6 +11,7 @@
 #include "atu/core/error.h"
 #include "atu/core/log.h"
 #include "atu/core/progress.h"
+#include "atu/fit/landmark_calibration.h"
 #include "atu/fit/temporal_filter.h"
 #include "atu/fit/tracking_losses.h"
 #include "atu/fit/world_landmark_targets.h"
@@ -238,11 +239,14 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
     const torch::Tensor px = render::project_vertices(frame0.points.blazepose, {obs.camera}).pixels[0];  // (33,2)
     const torch::Tensor seen = (obs.landmarks[0].select(1, 2) > 0).to(torch::kFloat32) * landmark_valid[0];     // (33)
     const torch::Tensor bias = (obs.landmarks[0].slice(1, 0, 2) - px) * seen.unsqueeze(1);
-    observed_landmarks.slice(2, 0, 2).sub_(bias.unsqueeze(0));
+    observed_landmarks = calibrated_landmarks(obs.landmarks, px, seen, o.landmark_bias_follows_limbs);
     result.landmark_bias_px = bias.norm(2, 1).max().item<double>();
-    spdlog::info("tracking: landmark bias at frame 0 removed (largest {:.1f} px, mean {:.1f} px over {} landmarks)",
+    spdlog::info("tracking: landmark bias at frame 0 removed (largest {:.1f} px, mean {:.1f} px over {} landmarks{})",
                  result.landmark_bias_px, (bias.norm(2, 1).sum() / seen.sum().clamp_min(1)).item<double>(),
-                 static_cast<int>(seen.sum().item<float>()));
+                 static_cast<int>(seen.sum().item<float>()), o.landmark_bias_follows_limbs ? "; the limbs' turned with them" : "");
+    const auto bias_of = [&](int k) { return fmt::format("({:.1f}, {:.1f})", bias[k][0].item<double>(), bias[k][1].item<double>()); };
+    spdlog::debug("tracking: frame-0 bias of the wrists {} {}, knees {} {}, ankles {} {} px", bias_of(15), bias_of(16),
+                  bias_of(25), bias_of(26), bias_of(27), bias_of(28));
   }
 
   // Metric 3D landmarks (fit/world_landmark_targets.h).
@@ -282,6 +286,12 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
     if (o.world_heading_weight > 0 && valid({23, 24})) {
       observed_heading = make_world_hip_heading_targets(obs.world_landmarks, seen, o.world_angle_window);
     }
+  }
+
+  // The shading residual's weight per mesh vertex: more on the legs (shading_leg_weight).
+  torch::Tensor shading_vertex_weight;  // (V) of the mesh, or undefined
+  if (o.shading_weight > 0 && o.shading_leg_weight != 1.0) {
+    shading_vertex_weight = leg_shading_weights(model.data(), binding, o.shading_leg_weight);
   }
 
   // Still feet: which foot points the video shows planted between consecutive frames.
@@ -561,7 +571,7 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
       LambertRender lambert;
       if (shading) {
         ScopedTimer timer(result.timings, "term shading (render)");
-        lambert = render_lambert(s.mesh, faces, sil_camera, sil_h, sil_w, o.shading.shade);
+        lambert = render_lambert(s.mesh, faces, sil_camera, sil_h, sil_w, o.shading.shade, shading_vertex_weight);
       }
       if (!warming_up) {
         ScopedTimer timer(result.timings, "term silhouette");

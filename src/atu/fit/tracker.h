@@ -130,6 +130,12 @@ struct TrackerOptions {
   // on by default: without it the development set's walk has MPJPE 0.080 m instead of
   // 0.050 m (README, Tracking, ablations).
   double shading_weight = 1.0;
+  // How much more the shading residual counts on the legs (not in the paper; 1: as everywhere):
+  // each mesh vertex's weight is 1 + (shading_leg_weight - 1) times the share of its body
+  // point skinned to the hips and the joints below them. The legs' swing in depth barely
+  // changes their silhouette or BlazePose's 3D landmarks, but it tilts their surface towards
+  // or away from the conditioning light, which comes from above.
+  double shading_leg_weight = 1.0;
   ShadingTermOptions shading;
   double feature_weight = 0.0;
   double temporal_weight = 0.1;
@@ -174,6 +180,9 @@ struct TrackerOptions {
   double arap_weight = 10.0;
   double offset_weight = 10.0;
   bool calibrate_landmarks = true;  // remove frame 0's landmark-vs-model bias from every frame
+  // The limbs' landmarks' bias held in their limb's image frame rather than fixed in the image
+  // (fit/landmark_calibration.h; not in the paper).
+  bool landmark_bias_follows_limbs = true;
   double gm_sigma = 0.15;        // Geman-McClure scale, image heights (SMPLify: 100 px)
   // The silhouette term on the hard mask's values with the soft silhouette's gradient
   // (silhouette_mismatch); false: BCE of the soft silhouette, which shrinks a dense mesh.
