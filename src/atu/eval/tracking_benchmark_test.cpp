@@ -75,6 +75,18 @@ TEST(TrackingBenchmark, TheStillFeetTermIsTemporalAndOnlyItsAblationAndTheFrameB
   }
 }
 
+// The limbs' landmark offsets are a data term's calibration: only their ablation holds them fixed;
+// the baselines keep them, so they are compared with atu on the same landmarks.
+TEST(TrackingBenchmark, OnlyTheLimbBiasAblationHoldsTheLimbsOffsetsFixed) {
+  const fit::TrackerOptions atu;
+  EXPECT_TRUE(atu.landmark_bias_follows_limbs);
+  EXPECT_FALSE(method_options("no_limb_bias", atu).landmark_bias_follows_limbs);
+  EXPECT_TRUE(method_options("no_limb_bias", atu).calibrate_landmarks);
+  for (const char* method : {"atu", "per_frame", "per_frame_smoothed", "no_temporal", "opt_parameters", "no_leg_depth"}) {
+    EXPECT_TRUE(method_options(method, atu).landmark_bias_follows_limbs) << method;
+  }
+}
+
 // The benchmark's MakeHuman walk, which BlazePose reads mirrored for a dozen frames before
 // the walker turns away from the camera: the repair must give those frames back their labels.
 TEST(TrackingBenchmark, MakeHumanWalkIsNotReadMirroredBeforeItsTurn) {
