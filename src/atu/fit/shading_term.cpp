@@ -6,7 +6,6 @@
 #include "atu/body/joint_names.h"
 #include "atu/body/point_maps.h"
 #include "atu/core/error.h"
-
 #include "atu/render/interpolate.h"
 #include "atu/render/project.h"
 
