@@ -13,10 +13,9 @@
 // warm-up), "no_leg_depth" (the legs' frame-0 depth difference of the 3D landmarks fading
 // like the other points', fit/world_landmark_targets.h), "no_limb_bias" (frame 0's landmark
 // bias fixed in the image for the limbs' points too, fit/landmark_calibration.h),
-// "no_still_feet" (without the
-// still-feet term), "opt_parameters" (per-frame parameters with the temporal terms and the
-// filter). The per-frame baselines and "no_temporal" go without the still-feet term too: it is
-// a difference between frames.
+// "no_still_feet" (without the still-feet term), "opt_parameters" (per-frame parameters with
+// the temporal terms and the filter). The per-frame baselines and "no_temporal" go without the
+// still-feet term too: it is a difference between frames.
 #pragma once
 
 #include <filesystem>

@@ -3,7 +3,8 @@
 //
 // Frame 0 is the conditioning render of the registered mesh, so any difference there is
 // BlazePose's own bias against atu's landmark map (its hips sit ~2% of the image height from
-// the map's, its wrists towards the elbow), and left in, that bias pulls every frame's body.
+// the map's, its wrists 2-11 px off along or across the forearm on the benchmark's frame 0),
+// and left in, that bias pulls every frame's body.
 // A bias held fixed in the image is right only while the limb keeps its frame-0 direction: a
 // wrist offset up the forearm of a hanging arm points down the forearm of an arm raised into
 // a guard, so a fixed offset puts the raised wrist twice the offset too low. With
