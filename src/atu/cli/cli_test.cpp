@@ -656,6 +656,11 @@ TEST(Cli, BenchTrackingRunsATinySequenceAndSavesItsTracks) {
   EXPECT_EQ(saved.at("joints").shape, (std::vector<int64_t>{4, 24, 3}));
   EXPECT_EQ(saved.at("gt_joints").shape, (std::vector<int64_t>{4, 24, 3}));
   EXPECT_EQ(saved.at("cam_from_world").shape, (std::vector<int64_t>{3, 3}));
+  // The image landmarks, for tools/landmark_errors.py: the truth's and the track's projected, and
+  // the targets the 2D term pulled towards (pixels and confidence).
+  EXPECT_EQ(saved.at("gt_landmarks_px").shape, (std::vector<int64_t>{4, 33, 2}));
+  EXPECT_EQ(saved.at("body_landmarks_px").shape, (std::vector<int64_t>{4, 33, 2}));
+  EXPECT_EQ(saved.at("landmark_targets").shape, (std::vector<int64_t>{4, 33, 3}));
   EXPECT_TRUE(fs::exists(dir / "tracks" / "tiny_no_shading.npz"));
 }
 

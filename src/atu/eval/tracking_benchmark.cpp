@@ -415,9 +415,10 @@ TrackingBenchmarkResult run_tracking_benchmark(const std::vector<TrackingSequenc
     const torch::Tensor init_vertices =
         torch::from_blob(const_cast<float*>(registration.body_vertices.data()), {1, model.num_vertices(), 3}).expand({T, -1, 3});
     const MotionErrors initial = errors(init_joints, init_vertices);
-    // pose (T,J,3) and global_rotation (T,3,3): the tracked parameters, undefined for a filtered baseline.
+    // r: the fit, whose pose, global rotation, landmarks and landmark targets are saved too; null for
+    // a filtered baseline, which has none of them.
     const auto save_tracks = [&](const std::string& method, const torch::Tensor& joints, const torch::Tensor& vertices,
-                                 const torch::Tensor& pose, const torch::Tensor& global_rotation) {
+                                 const fit::TrackingResult* r) {
       if (options.tracks_dir.empty()) return;
       const auto array = [](const torch::Tensor& t) {  // float32, C order
         const torch::Tensor c = t.detach().contiguous().to(torch::kFloat32);
@@ -432,8 +433,14 @@ TrackingBenchmarkResult run_tracking_benchmark(const std::vector<TrackingSequenc
           {"gt_landmarks", array(gt_landmarks * to_metres)}};  // the truth's BlazePose points, world axes
       // BlazePose's metric landmarks as the video gave them (metres, camera axes, hip-centred).
       if (obs.world_landmarks.defined()) arrays.emplace("world_landmarks", array(obs.world_landmarks));
-      if (pose.defined()) arrays.emplace("pose", array(pose));  // axis-angle, local to each parent
-      if (global_rotation.defined()) arrays.emplace("global_rotation", array(global_rotation));
+      // Pixels of the conditioning camera (the landmarks'): the truth's and the track's BlazePose points.
+      arrays.emplace("gt_landmarks_px", array(render::project_vertices(gt_landmarks, {obs.camera}).pixels));
+      if (r) {
+        arrays.emplace("pose", array(r->pose));  // axis-angle, local to each parent
+        arrays.emplace("global_rotation", array(r->global_rotation));
+        arrays.emplace("body_landmarks_px", array(render::project_vertices(r->body_landmarks, {obs.camera}).pixels));
+        arrays.emplace("landmark_targets", array(r->landmark_targets));  // pixels, confidence
+      }
       io::write_npz(options.tracks_dir / (seq.name + "_" + method + ".npz"), arrays);
     };
     std::map<std::string, fit::TrackingResult> done;
@@ -465,14 +472,14 @@ TrackingBenchmarkResult run_tracking_benchmark(const std::vector<TrackingSequenc
         const torch::Tensor joints = fit::gaussian_smooth_in_time(r.body_joints, 2.0, fit::SequenceEdges::kClamp),
                             vertices = fit::gaussian_smooth_in_time(r.body_vertices, 2.0, fit::SequenceEdges::kClamp);
         msr.errors = errors(joints, vertices);
-        save_tracks(method, joints, vertices, {}, {});
+        save_tracks(method, joints, vertices, nullptr);
         msr.seconds = seconds["per_frame"];
         msr.timings = r.timings.report();
         guard_view(r, msr);
       } else {
         const fit::TrackingResult& r = run(method);
         msr.errors = errors(r.body_joints, r.body_vertices);
-        save_tracks(method, r.body_joints, r.body_vertices, r.pose, r.global_rotation);
+        save_tracks(method, r.body_joints, r.body_vertices, &r);
         msr.seconds = seconds[method];
         msr.timings = r.timings.report();
         guard_view(r, msr);

@@ -814,8 +814,10 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
   result.body_vertices = torch::cat(body_v);
   result.body_joints = torch::cat(joints);
   result.mesh_vertices = torch::cat(mesh);
+  result.body_landmarks = torch::cat(blazepose);
+  result.landmark_targets = observed_landmarks;
   result.restarts = attempt;
-  result.landmark_fit = landmark_fit_of(torch::cat(blazepose));
+  result.landmark_fit = landmark_fit_of(result.body_landmarks);
   {
     const LandmarkFit& fit = result.landmark_fit;
     const double px = obs.camera.height;

@@ -247,6 +247,10 @@ struct TrackingResult {
   torch::Tensor body_vertices;    // (T,Vb,3) normalised frame
   torch::Tensor body_joints;      // (T,24,3) normalised frame
   torch::Tensor mesh_vertices;    // (T,V,3) the deformed input, normalised frame
+  torch::Tensor body_landmarks;   // (T,33,3) the tracked body's BlazePose points, normalised frame
+  // (T,33,3) the image landmarks the 2D term pulled towards (pixels, confidence): the video's,
+  // less frame 0's calibrated bias.
+  torch::Tensor landmark_targets;
   std::vector<TrackingLogEntry> log;
   TimingTable timings;            // per loss term and per stage
   int iterations = 0;             // done by the fit returned (including before a resume)
