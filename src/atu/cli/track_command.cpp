@@ -39,6 +39,7 @@ void add_tracker_options(CLI::App* sub, fit::TrackerOptions& t) {
              "Hold frame 0's landmark bias of the limbs' points in their limb's image frame rather than fixed in the image");
   add_switch(sub, "world-leg-depth", t.world_leg_depth,
              "Remove frame 0's depth difference of the legs' 3D landmarks from every frame, turned with the hips' heading");
+  sub->add_option("--world-spine-keep", t.world_spine_keep, "The fraction of frame 0's difference of the 3D landmarks along the spine kept on every frame (0: it fades with the pose)")->check(CLI::Range(0.0, 1.0))->capture_default_str();
   sub->add_option("--world-twist-weight", t.world_twist_weight, "Weight of the torso's twist against the 3D landmarks' (a median along time; 0: off)")->capture_default_str();
   sub->add_option("--world-heading-weight", t.world_heading_weight, "Weight of the hip line's heading about the camera's vertical against the 3D landmarks' (0: off)")->capture_default_str();
   sub->add_option("--world-angle-zone", t.world_angle_zone_deg, "Degrees within which those two terms do not pull")->check(CLI::Range(0.0, 180.0))->capture_default_str();

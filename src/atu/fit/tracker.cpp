@@ -257,7 +257,7 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
     const torch::Tensor model0 = torch::matmul(frame0.points.blazepose[0], cam_rotation.t());
     const WorldLandmarkTargets targets = make_world_landmark_targets(
         obs.world_landmarks, obs.landmarks.select(2, 2) * landmark_valid, model0, kPoseHoldBodyHeights,
-        o.world_leg_depth, o.world_angle_window);
+        o.world_leg_depth, o.world_angle_window, o.world_spine_keep);
     if (!targets.points.defined()) {
       spdlog::warn("tracking: the 3D landmarks of frame 0 do not match the body (scale {:.3g}); their term is off", targets.scale);
     } else {

@@ -112,6 +112,11 @@ struct TrackerOptions {
   // BlazePose's toes lie 0.15-0.21 m behind the truth at frame 0 and mostly stay there. On the
   // benchmark at seed 0 MPJPE 0.0588 -> 0.0572 m, five of six sequences better (README, Tracking).
   bool world_leg_depth = true;
+  // The fraction of frame 0's difference of the 3D landmarks along the spine kept on every frame
+  // (fit/world_landmark_targets.h; not in the paper; 0: it fades with the pose like the rest).
+  // 0.5 took the walk's MPJPE from 0.0573 to 0.0553 m and the default dance's from 0.0722 to
+  // 0.0779 m at seed 1 (docs/tracking-history.md), so it stays off; for trials.
+  double world_spine_keep = 0.0;
   // Two torso angles against the 3D landmarks' (fit/world_angle_targets.h; not in the paper):
   // the twist (hip line against shoulder line, body::blazepose_torso_twist) and the hip line's
   // heading about the camera's vertical, each a median over world_angle_window frames, pulled

@@ -20,6 +20,18 @@
 // removed from every frame, turned with the body: scaled by the cosine of the hip line's
 // heading change since frame 0 (a median along time, world_angle_targets.h), so a body that
 // has turned its back keeps the bias mirrored and one seen side-on none of it.
+//
+// Along the spine there is a lasting bias too, and spine_keep can remove part of it (off by
+// default). On the default body BlazePose puts the shoulders, arms and nose 9-19 cm below the
+// truth relative to the hips at frame 0 (camera y), and 4-13 cm on average over the later frames
+// of its walk, jump, boxing and dance: about 0.6 of frame 0's, the rest being the rest pose's own
+// error (MakeHuman's body: -1 to 8 cm at frame 0, -3 to 4 cm later). With spine_keep > 0 that
+// fraction of each point's frame-0 difference along the spine (hips' midpoint to shoulders'
+// midpoint, the body's at frame 0) is removed from every frame the pose no longer holds, along
+// that frame's observed spine, so it turns with a body that bends or lies down. At 0.5 it about
+// halves the default body's vertical error of those points in the targets, but on the benchmark
+// at seed 1 the walk's MPJPE fell by 2.0 mm and the default dance's rose by 5.7 mm, in depth
+// (docs/tracking-history.md).
 #pragma once
 
 #include <torch/torch.h>
@@ -40,9 +52,12 @@ struct WorldLandmarkTargets {
 // head would outweigh the neck's one joint). Refused (points undefined) when frame 0 has fewer
 // than 4 seen body points or no positive scale. keep_leg_depth: the legs' depth correction
 // above, its heading a median over heading_window frames (odd); a frame whose heading (or
-// frame 0's) has no confidence fades like the other points.
+// frame 0's) has no confidence fades like the other points. spine_keep: the fraction of the
+// spine's part above (0: none, every point's whole difference fades); a frame whose shoulders or
+// hips are unseen takes frame 0's spine.
 WorldLandmarkTargets make_world_landmark_targets(const torch::Tensor& observed, const torch::Tensor& confidence,
                                                  const torch::Tensor& model0, double pose_hold_scale,
-                                                 bool keep_leg_depth = false, int heading_window = 9);
+                                                 bool keep_leg_depth = false, int heading_window = 9,
+                                                 double spine_keep = 0);
 
 }  // namespace atu::fit

@@ -125,5 +125,46 @@ TEST(WorldLandmarkTargets, ALegsDepthCorrectionFadesWhereTheHeadingIsUnknown) {
   EXPECT_LT((kept.points - faded.points).abs().max().item<double>(), 1e-6);
 }
 
+// Frame 0's upper body lies below the body (+y, camera axes) relative to the hips, as BlazePose
+// puts the default body's; frame 1 holds the pose, frame 2 is another upright pose, frame 3 that
+// pose lying on its side (turned 90 degrees in the image plane), frame 4 the same with its
+// shoulders unseen. spine_keep keeps that fraction of each point's frame-0 difference along the
+// spine, along each frame's own spine.
+TEST(WorldLandmarkTargets, TheSpinesShareOfFrameZerosDifferenceIsKeptAlongEachFramesSpine) {
+  Scene s = make_scene();
+  const int64_t T = 5;
+  s.body0.select(0, 11).copy_(torch::tensor({0.2f, -0.5f, 0.0f}));  // shoulders above the hips (-y)
+  s.body0.select(0, 12).copy_(torch::tensor({-0.2f, -0.5f, 0.0f}));
+  torch::Tensor low = torch::zeros({33, 3});
+  low.slice(0, 11, 23).select(1, 1).fill_(0.1f);  // shoulders and arms 0.1 low
+  torch::Tensor moved = s.body0 + 0.4 * torch::randn({33, 3});
+  moved.slice(0, 23, 25).copy_(s.body0.slice(0, 23, 25));
+  moved.slice(0, 11, 13).copy_(s.body0.slice(0, 11, 13));  // upright: the spine along -y
+  const torch::Tensor in_plane = torch::tensor({0.0f, -1.0f, 0.0f, 1.0f, 0.0f, 0.0f, 0.0f, 0.0f, 1.0f}).view({3, 3});  // about z
+  const torch::Tensor lying = torch::matmul(moved, in_plane.t());
+  s.observed = torch::stack({s.body0 + low, s.body0 + low, moved, lying, lying}) / 1.7;
+  s.confidence = torch::ones({T, 33});
+  s.confidence[4][11] = 0;
+  const WorldLandmarkTargets kept = make_world_landmark_targets(s.observed, s.confidence, s.body0, 0.05, false, 1, 0.5);
+  const WorldLandmarkTargets faded = make_world_landmark_targets(s.observed, s.confidence, s.body0, 0.05, false, 1, 0.0);
+  ASSERT_TRUE(kept.points.defined() && faded.points.defined());
+  // Frames 0 and 1 hold the pose: the body itself either way.
+  for (int f = 0; f < 2; ++f) {
+    EXPECT_LT((kept.points[f].slice(0, 11) - s.body0.slice(0, 11)).abs().max().item<double>(), 1e-5) << "frame " << f;
+  }
+  // Each point's frame-0 difference along the body's spine (-y); none for the hips, the origin.
+  torch::Tensor along = -(s.observed[0] * kept.scale - s.body0).select(1, 1);  // (33)
+  along.slice(0, 23, 25).zero_();
+  ASSERT_LT(along.slice(0, 13, 23).max().item<double>(), -0.05);  // the arms: below, so negative along the spine
+  const auto expected_shift = [&](const torch::Tensor& up) { return -0.5 * along.unsqueeze(1) * up.unsqueeze(0); };
+  const torch::Tensor upright = torch::tensor({0.0f, -1.0f, 0.0f}), on_its_side = torch::tensor({1.0f, 0.0f, 0.0f});
+  EXPECT_LT((kept.points[2] - faded.points[2] - expected_shift(upright)).slice(0, 11).abs().max().item<double>(), 1e-4);
+  EXPECT_LT((kept.points[3] - faded.points[3] - expected_shift(on_its_side)).slice(0, 11).abs().max().item<double>(), 1e-4);
+  // The shoulders unseen: frame 0's spine.
+  EXPECT_LT((kept.points[4] - faded.points[4] - expected_shift(upright)).slice(0, 11).abs().max().item<double>(), 1e-4);
+  // The hips are not moved.
+  EXPECT_LT((kept.points - faded.points).slice(1, 23, 25).abs().max().item<double>(), 1e-6);
+}
+
 }  // namespace
 }  // namespace atu::fit
