@@ -27,7 +27,7 @@ const char* const kTerms[] = {"joints",     "silhouette", "features", "temporal"
                               "pose_prior", "arap",       "offsets",  "limits",   "world", "shading",
                               "acceleration", "world_twist", "world_heading", "floor", "still_feet"};
 constexpr int kTermCount = 16;
-constexpr int64_t kLeftHip = 23, kRightHip = 24, kFirstLegPoint = 25;  // BlazePose indices
+constexpr int64_t kFirstArmPoint = 13, kLeftHip = 23, kRightHip = 24, kFirstLegPoint = 25;  // BlazePose indices
 // Mean landmark movement from frame 0 (body heights) at which frame 0's 3D-landmark correction
 // has fallen to 1/e: against each landmark's own movement at 0.1 (the previous rule) it took the
 // development set from 0.0755 to 0.0746 m MPJPE and the walk's head lean from +0.046 to -0.016 m
@@ -267,10 +267,11 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
                    targets.scale, targets.frame0_difference);
     }
   }
-  // The 3D term's dead zone per point, where the legs' differs from the others'.
+  // The 3D term's dead zone per point, where the legs' or the arms' differs from the others'.
   torch::Tensor world_zones;  // (33) body heights, or undefined: one zone for every point
-  if (o.world_leg_dead_zone != o.world_dead_zone) {
+  if (o.world_leg_dead_zone != o.world_dead_zone || o.world_arm_dead_zone != o.world_dead_zone) {
     world_zones = torch::full({33}, o.world_dead_zone, torch::kFloat32);
+    world_zones.slice(0, kFirstArmPoint, kLeftHip).fill_(o.world_arm_dead_zone);
     world_zones.slice(0, kFirstLegPoint).fill_(o.world_leg_dead_zone);
   }
   // Torso angles of the 3D landmarks (fit/world_angle_targets.h).
