@@ -34,8 +34,8 @@ void add_tracker_options(CLI::App* sub, fit::TrackerOptions& t) {
   sub->add_option("--world-weight", t.world_weight, "Weight of the 3D term on BlazePose's metric landmarks (0: off, as in the paper)")->capture_default_str();
   sub->add_option("--world-sigma", t.world_sigma, "Geman-McClure scale of the 3D landmark term, body heights")->capture_default_str();
   sub->add_option("--world-dead-zone", t.world_dead_zone, "Distance, body heights, within which the 3D landmark term does not pull (0: none)")->check(CLI::Range(0.0, 1.0))->capture_default_str();
-  sub->add_option("--world-leg-dead-zone", t.world_leg_dead_zone, "That distance for the legs' points (knees to toes) alone")->check(CLI::Range(0.0, 1.0))->capture_default_str();
-  sub->add_option("--world-arm-dead-zone", t.world_arm_dead_zone, "That distance for the arms' points (elbows to finger tips) alone")->check(CLI::Range(0.0, 1.0))->capture_default_str();
+  sub->add_option("--world-leg-dead-zone", t.world_leg_dead_zone, "That distance for the legs' points (knees to toes) alone (default: --world-dead-zone's)")->check(CLI::Range(0.0, 1.0));
+  sub->add_option("--world-arm-dead-zone", t.world_arm_dead_zone, "That distance for the arms' points (elbows to finger tips) alone (default: --world-dead-zone's)")->check(CLI::Range(0.0, 1.0));
   add_switch(sub, "limb-bias", t.landmark_bias_follows_limbs,
              "Hold frame 0's landmark bias of the limbs' points in their limb's image frame rather than fixed in the image");
   add_switch(sub, "world-leg-depth", t.world_leg_depth,

@@ -269,10 +269,12 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
   }
   // The 3D term's dead zone per point, where the legs' or the arms' differs from the others'.
   torch::Tensor world_zones;  // (33) body heights, or undefined: one zone for every point
-  if (o.world_leg_dead_zone != o.world_dead_zone || o.world_arm_dead_zone != o.world_dead_zone) {
+  const double leg_zone = o.world_leg_dead_zone < 0 ? o.world_dead_zone : o.world_leg_dead_zone;
+  const double arm_zone = o.world_arm_dead_zone < 0 ? o.world_dead_zone : o.world_arm_dead_zone;
+  if (leg_zone != o.world_dead_zone || arm_zone != o.world_dead_zone) {
     world_zones = torch::full({33}, o.world_dead_zone, torch::kFloat32);
-    world_zones.slice(0, kFirstArmPoint, kLeftHip).fill_(o.world_arm_dead_zone);
-    world_zones.slice(0, kFirstLegPoint).fill_(o.world_leg_dead_zone);
+    world_zones.slice(0, kFirstArmPoint, kLeftHip).fill_(arm_zone);
+    world_zones.slice(0, kFirstLegPoint).fill_(leg_zone);
   }
   // Torso angles of the 3D landmarks (fit/world_angle_targets.h).
   WorldAngleTargets observed_twist, observed_heading;

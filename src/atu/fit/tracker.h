@@ -103,12 +103,14 @@ struct TrackerOptions {
   // unbiased, so the zone drops real information there; README, Tracking). Half the zone,
   // 0.015, took the whole jump to 0.0588 m but the boxing from 0.0533 to 0.0619 m.
   double world_dead_zone = 0.03;
-  // The same zone for the legs' points (knees to toes, BlazePose 25-32) alone, body heights.
-  // 0.015 took the benchmark's MPJPE from 0.0572 to 0.0571 m at seed 0 and four of its
-  // sequences 4.4 mm worse in sum at seed 1 (docs/tracking-history.md), so it stays the others'.
-  double world_leg_dead_zone = 0.03;
-  // The same zone for the arms' points (elbows to finger tips, BlazePose 13-22) alone, body heights.
-  double world_arm_dead_zone = 0.03;
+  // The same zone for the legs' points (knees to toes, BlazePose 25-32) alone, body heights;
+  // negative: world_dead_zone. 0.015 took the benchmark's MPJPE from 0.0572 to 0.0571 m at seed 0
+  // and four of its sequences 4.4 mm worse in sum at seed 1 (docs/tracking-history.md), so it
+  // stays the others'.
+  double world_leg_dead_zone = -1;
+  // The same for the arms' points (elbows to finger tips, BlazePose 13-22); negative:
+  // world_dead_zone. 0.06 was within a seed's spread (docs/tracking-history.md).
+  double world_arm_dead_zone = -1;
   // Keep the depth part of frame 0's difference of the legs' 3D landmarks on every frame,
   // turned with the hip line's heading (fit/world_landmark_targets.h; not in the paper):
   // BlazePose's toes lie 0.15-0.21 m behind the truth at frame 0 and mostly stay there. On the
