@@ -238,8 +238,9 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
     torch::NoGradGuard no_grad;
     const torch::Tensor px = render::project_vertices(frame0.points.blazepose, {obs.camera}).pixels[0];  // (33,2)
     const torch::Tensor seen = (obs.landmarks[0].select(1, 2) > 0).to(torch::kFloat32) * landmark_valid[0];     // (33)
-    const torch::Tensor bias = (obs.landmarks[0].slice(1, 0, 2) - px) * seen.unsqueeze(1);
     observed_landmarks = calibrated_landmarks(obs.landmarks, px, seen, o.landmark_bias_follows_limbs);
+    // Frame 0's bias as removed there (the limbs' too: their frame is frame 0's), for the log.
+    const torch::Tensor bias = (obs.landmarks[0] - observed_landmarks[0]).slice(1, 0, 2);  // (33,2)
     result.landmark_bias_px = bias.norm(2, 1).max().item<double>();
     spdlog::info("tracking: landmark bias at frame 0 removed (largest {:.1f} px, mean {:.1f} px over {} landmarks{})",
                  result.landmark_bias_px, (bias.norm(2, 1).sum() / seen.sum().clamp_min(1)).item<double>(),
