@@ -162,7 +162,7 @@ void add_track_commands(CLI::App& app, Commands& commands) {
   tr->add_option("--json", b->json, "Also write the results as JSON");
   tr->add_option("--save-tracks", b->bench.tracks_dir, "Also write each sequence's tracked and ground-truth joints, "
                  "vertices and image landmarks to DIR/<sequence>_<method>.npz (tools/track_depth_errors.py, "
-                 "tools/landmark_errors.py)");
+                 "tools/landmark_errors.py, tools/compare_tracks.py)");
   tr->add_option("--landmark-model", b->bench.landmark_model, "BlazePose lite, full or heavy on the videos (registration: full)")
       ->capture_default_str();
   add_tracker_options(tr, b->bench.tracker);
