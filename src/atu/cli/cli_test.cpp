@@ -613,14 +613,18 @@ TEST(Cli, BenchTrackingRunsATinySequenceAndSavesItsTracks) {
   EXPECT_NE(misspelt.status, 0);
   EXPECT_NE(last_line(misspelt.err).find("'makehumen', which is no body model and no sequence uses"), std::string::npos)
       << misspelt.err;
-  // A start too late for the sequence's 5 s (the clip is 22.9 s long) is refused up front.
+  // A start too late for the sequence's 5 s (the clip is 22.9 s long) is refused up front; a cut
+  // to 4 frames needs only those.
   write_file_atomic(dir / "late.json",
                     R"({"sequences": [{"name": "late", "clip": "debian:01_01.bvh", "start_s": 20.0}]})", "test");
-  const CommandResult late = run_atu("bench tracking --sequences " + (dir / "late.json").string() + " --max-frames 4", dir);
+  const std::string late_bench = "bench tracking --sequences " + (dir / "late.json").string() + " --methods atu ";
+  const CommandResult late = run_atu(late_bench, dir);
   EXPECT_NE(late.status, 0);
   EXPECT_NE(last_line(late.err).find("sequence late: the clip holds 2.92 s after its start_s 20.00 s, the sequence asks "
                                      "for 5.00 s"), std::string::npos)
       << late.err;
+  const CommandResult late_cut = run_atu(late_bench + "--max-frames 4 --iterations 3 --width 96 --height 160", dir);
+  EXPECT_EQ(late_cut.status, 0) << late_cut.err;
   // A real model this set does not use (one flag set for several sequence files) is only said.
   const CommandResult r = run_atu(bench + "--prior default=" + prior + " --prior makehuman=" + prior + " --methods atu --methods no_shading --json " +
                                       (dir / "b.json").string() + " --save-tracks " + (dir / "tracks").string(), dir);

@@ -355,13 +355,15 @@ TrackingBenchmarkResult run_tracking_benchmark(const std::vector<TrackingSequenc
     if (!std::filesystem::exists(clip)) fail(ErrorCode::kNotFound, kStage, clip.string(), "sequence {}: clip not found", seq.name);
     // The retargeting ends a sequence at the clip's end without a word, and a shorter sequence
     // is not the protocol's (one output frame of slack: a dropped calibration frame, rounding).
+    // A cut (--max-frames) needs only its own frames.
     const io::BvhMotion bvh = io::read_bvh(clip);
     const double available_s = (bvh.num_frames() - 1) * bvh.frame_time - seq.start_s;
-    if (available_s + 1.0 / seq.fps < seq.duration_s) {
+    const double needed_s = options.max_frames > 0 ? std::min(seq.duration_s, options.max_frames / seq.fps) : seq.duration_s;
+    if (available_s + 1.0 / seq.fps < needed_s) {
       fail(ErrorCode::kBadValue, kStage, clip.string(),
            "sequence {}: the clip holds {:.2f} s after its start_s {:.2f} s, the sequence asks for {:.2f} s (give an earlier "
            "start_s or a shorter duration_s)",
-           seq.name, std::max(0.0, available_s), seq.start_s, seq.duration_s);
+           seq.name, std::max(0.0, available_s), seq.start_s, needed_s);
     }
   }
   // A prior that trained on a sequence's frames regularises the track towards the answer.
