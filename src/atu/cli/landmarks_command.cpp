@@ -57,6 +57,7 @@ void add_landmarks_commands(CLI::App& app, Commands& commands) {
   struct Options {
     std::string input, output, overlay, model = "full";
     double fps = 30;
+    bool mirror = false;
   };
   auto o = std::make_shared<Options>();
   CLI::App* sub = app.add_subcommand(
@@ -67,9 +68,12 @@ void add_landmarks_commands(CLI::App& app, Commands& commands) {
   sub->add_option("--model", o->model, "Landmark model: lite, full or heavy")->capture_default_str();
   sub->add_option("--overlay", o->overlay, "Also draw the landmarks: .png for an image, .mp4 for a video");
   sub->add_option("--fps", o->fps, "Frame rate assumed for a folder of frames")->capture_default_str();
+  add_switch(sub, "mirror", o->mirror,
+             "Average each reading with the landmark model's reading of the crop mirrored (twice its time)");
   commands.push_back({sub, [o] {
     vision::BlazePoseOptions options;
     options.model = o->model;
+    options.mirror_average = o->mirror;
     vision::BlazePose pose(options);
     nlohmann::json frames = nlohmann::json::array();
     const fs::path input(o->input);
@@ -187,6 +191,7 @@ void add_bench_commands(CLI::App& app, Commands& commands) {
     std::vector<std::string> bvh{"/usr/share/assimp/models/BVH/01_01.bvh", "/usr/share/assimp/models/BVH/01_03.bvh"};
     int clip_frames = 8;
     std::string json, landmark_model = "full";
+    bool mirror = false;
   };
   auto o = std::make_shared<Options>();
   CLI::App* lm = bench->add_subcommand(
@@ -194,12 +199,15 @@ void add_bench_commands(CLI::App& app, Commands& commands) {
                    "3D error of joints triangulated from 16 views; and the detection rate on Debian's human.zae");
   lm->add_option("--model", o->models, "Body models to render (repeatable)")->capture_default_str();
   lm->add_option("--landmark-model", o->landmark_model, "lite, full or heavy")->capture_default_str();
+  add_switch(lm, "mirror", o->mirror,
+             "Average each reading with the landmark model's reading of the crop mirrored (twice its time)");
   lm->add_option("--bvh", o->bvh, "Mocap clips whose frames pose the models too (missing files are skipped)")->capture_default_str();
   lm->add_option("--clip-frames", o->clip_frames, "Frames taken from each clip, evenly spaced")->check(CLI::Range(0, 1000))->capture_default_str();
   lm->add_option("--json", o->json, "Also write the results as JSON");
   commands.push_back({lm, [o] {
     vision::BlazePoseOptions options;
     options.model = o->landmark_model;
+    options.mirror_average = o->mirror;
     vision::BlazePose pose(options);
     nlohmann::json results = nlohmann::json::array();
     for (const std::string& spec : o->models) {

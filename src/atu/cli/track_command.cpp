@@ -165,6 +165,9 @@ void add_track_commands(CLI::App& app, Commands& commands) {
                  "tools/landmark_errors.py, tools/compare_tracks.py)");
   tr->add_option("--landmark-model", b->bench.landmark_model, "BlazePose lite, full or heavy on the videos (registration: full)")
       ->capture_default_str();
+  add_switch(tr, "landmark-mirror", b->bench.landmark_mirror,
+             "Average BlazePose's reading of each video frame with its reading of the frame mirrored (twice the landmark "
+             "model's time)");
   add_tracker_options(tr, b->bench.tracker);
   add_observation_options(tr, b->bench.observations);
   commands.push_back({tr, [b] {

@@ -393,6 +393,7 @@ TrackingBenchmarkResult run_tracking_benchmark(const std::vector<TrackingSequenc
   }
   vision::BlazePoseOptions video_pose_options;
   video_pose_options.model = options.landmark_model;
+  video_pose_options.mirror_average = options.landmark_mirror;
   vision::BlazePose video_pose(video_pose_options);
   for (const TrackingSequence& seq : sequences) {
     const body::BodyModel& model = *models[spec_of(seq)];

@@ -61,6 +61,7 @@ struct TrackingBenchmarkOptions {
   fit::TrackerOptions tracker;    // for "atu"; the others change it as their names say
   fit::ObservationOptions observations;  // landmarks and silhouettes of the videos
   std::string landmark_model = "full";  // BlazePose on the videos (as atu animate); registration uses the one passed
+  bool landmark_mirror = false;         // BlazePose's mirrored second reading averaged in (BlazePoseOptions::mirror_average)
   // Pose priors by the sequences' model name ("default", "makehuman"); the key "" serves
   // every model without a prior of its own. A prior must know its model's joints.
   std::map<std::string, const body::PosePrior*> priors;

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "atu/core/error.h"
+#include "atu/vision/mirror_average.h"
 #include "atu/vision/model_files.h"
 #include "atu/vision/tflite_interpreter.h"
 
@@ -211,16 +212,24 @@ std::vector<Detection> BlazePose::decode_detections(const std::vector<torch::Ten
   return weighted_nms(candidates);
 }
 
-PoseResult BlazePose::run_landmarks(const Image& rgb, const RotatedRect& roi_in_atu) const {
-  const RotatedRect roi = shifted(roi_in_atu, -kToAtu);
+namespace {
+
+// One pass of the landmark model over `roi` (MediaPipe's pixel convention). mirrored: the crop
+// is read right to left (a rectangle of negative width), so the model sees the person mirrored;
+// its labels are then exchanged and its metric x negated, which gives the unmirrored reading
+// again, from an input whose errors are partly independent of the plain crop's. The
+// region for the next frame comes from the auxiliary landmarks 33 (hips) and 34 (scale point).
+PoseResult landmark_pass(const TfLiteInterpreter& landmarker, const BlazePoseOptions& options, const Image& rgb,
+                         RotatedRect roi, bool mirrored) {
+  const double crop_size = roi.width;
+  if (mirrored) roi.width = -roi.width;
   PoseResult result;
-  result.roi = roi_in_atu;
   const std::vector<float> crop = crop_rotated(rgb, roi, kLandmarkSize, kLandmarkSize, true);
-  const std::vector<torch::Tensor> out = landmarker_->run({to_input(crop, kLandmarkSize, 1.0, 0.0)});
+  const std::vector<torch::Tensor> out = landmarker.run({to_input(crop, kLandmarkSize, 1.0, 0.0)});
   const torch::Tensor raw = out[0].reshape({kLandmarkCount, 5}).contiguous();
   const auto r = raw.accessor<float, 2>();
   result.pose_flag = out[1].reshape(-1)[0].item<double>();
-  result.found = result.pose_flag >= options_.min_tracking;
+  result.found = result.pose_flag >= options.min_tracking;
 
   const torch::Tensor heatmap = torch::sigmoid(out[3][0]).contiguous();  // (64, 64, 39)
   const auto hm = heatmap.accessor<float, 3>();
@@ -230,7 +239,7 @@ PoseResult BlazePose::run_landmarks(const Image& rgb, const RotatedRect& roi_in_
   std::array<Eigen::Vector2d, kLandmarkCount> normalized;
   for (int k = 0; k < kLandmarkCount; ++k) {
     double x = r[k][0] / kLandmarkSize, y = r[k][1] / kLandmarkSize;
-    if (options_.refine_with_heatmap) {
+    if (options.refine_with_heatmap) {
       // MediaPipe's RefineLandmarksFromHeatmap: 7x7 window, weighted by sigmoid confidence.
       const int cx = static_cast<int>(x * kHeatmapSize), cy = static_cast<int>(y * kHeatmapSize);
       if (cx >= 0 && cy >= 0 && cx < kHeatmapSize && cy < kHeatmapSize) {
@@ -256,16 +265,21 @@ PoseResult BlazePose::run_landmarks(const Image& rgb, const RotatedRect& roi_in_
     const Eigen::Vector2d p = rect_point(roi, x, y);
     lm.x = p.x() + kToAtu;
     lm.y = p.y() + kToAtu;
-    lm.z = r[k][2] / kLandmarkSize * roi.width;
+    lm.z = r[k][2] / kLandmarkSize * crop_size;
     lm.visibility = sigmoid(r[k][3]);
     lm.presence = sigmoid(r[k][4]);
-    result.world[k] = {c * wr[k][0] - s * wr[k][1], s * wr[k][0] + c * wr[k][1], wr[k][2]};
+    const double wx = mirrored ? -wr[k][0] : wr[k][0];
+    result.world[k] = {c * wx - s * wr[k][1], s * wx + c * wr[k][1], wr[k][2]};
   }
-  // The next frame's region comes from the auxiliary landmarks 33 (hips) and 34 (scale).
-  result.next_roi = shifted(roi_from_points(rect_point(roi, normalized[33].x(), normalized[33].y()),
-                                            rect_point(roi, normalized[34].x(), normalized[34].y())),
-                            kToAtu);
-  if (options_.segmentation) {
+  for (int k = 0; k < 2; ++k) {
+    result.roi_points[k] = rect_point(roi, normalized[33 + k].x(), normalized[33 + k].y()) + Eigen::Vector2d::Constant(kToAtu);
+  }
+  result.next_roi = BlazePose::roi_from_points(result.roi_points[0], result.roi_points[1]);
+  if (mirrored) {
+    swap_left_right_labels(result.landmarks);
+    for (const auto& pair : kLeftRightLandmarks) std::swap(result.world[pair[0]], result.world[pair[1]]);
+  }
+  if (options.segmentation && !mirrored) {
     const torch::Tensor mask = torch::sigmoid(out[2][0].squeeze(-1)).contiguous();  // (256, 256)
     const auto m = mask.accessor<float, 2>();
     result.segmentation = Image(rgb.width, rgb.height, 1);
@@ -284,6 +298,18 @@ PoseResult BlazePose::run_landmarks(const Image& rgb, const RotatedRect& roi_in_
       }
     }
   }
+  return result;
+}
+
+}  // namespace
+
+PoseResult BlazePose::run_landmarks(const Image& rgb, const RotatedRect& roi_in_atu) const {
+  const RotatedRect roi = shifted(roi_in_atu, -kToAtu);
+  PoseResult result = landmark_pass(*landmarker_, options_, rgb, roi, false);
+  if (options_.mirror_average) {
+    average_mirrored_reading(result, landmark_pass(*landmarker_, options_, rgb, roi, true), options_.min_tracking);
+  }
+  result.roi = roi_in_atu;
   return result;
 }
 

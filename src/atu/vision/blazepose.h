@@ -43,6 +43,7 @@ struct PoseResult {
   double pose_flag = 0;     // the landmark model's own presence score
   RotatedRect roi;         // the region the landmark model saw
   RotatedRect next_roi;    // the region for the next video frame (auxiliary landmarks 33, 34)
+  std::array<Eigen::Vector2d, 2> roi_points;  // pixels: those two landmarks (hips, scale point), next_roi's source
   std::optional<Detection> detection;  // set when the detector ran on this frame
   std::array<Landmark, 33> landmarks;
   std::array<Eigen::Vector3d, 33> world;  // metres, hip-centred, image-aligned axes
@@ -55,6 +56,10 @@ struct BlazePoseOptions {
   double min_tracking = 0.5;       // pose flag below which tracking re-detects
   bool segmentation = false;       // warp the segmentation mask back to the image
   bool refine_with_heatmap = true;
+  // Run the landmark model a second time on the crop mirrored and average the two readings
+  // (labels exchanged back; mirror_average.h): test-time augmentation at twice the landmark
+  // model's cost. Off by default, which is MediaPipe's pipeline.
+  bool mirror_average = false;
 };
 
 class BlazePose {

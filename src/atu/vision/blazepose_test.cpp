@@ -2,6 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
 #include "atu/core/atomic_file.h"
 #include "atu/core/error.h"
 #include "atu/core/testing.h"
@@ -97,6 +101,37 @@ TEST(BlazePose, LandmarksLandOnThePersonInRealPhotos) {
     }
     EXPECT_LT(r.landmarks[0].y, r.landmarks[23].y) << name;
     EXPECT_LT(0.5 * (r.landmarks[11].y + r.landmarks[12].y), 0.5 * (r.landmarks[23].y + r.landmarks[24].y)) << name;
+  }
+}
+
+// The mirrored second reading, labels exchanged back, lands beside the plain one: a
+// mirrored crop mapped back wrongly, or labels left crossed, would put the left shoulder and
+// hip on the right side or many pixels off.
+TEST(BlazePose, TheMirroredReadingAveragesBesideThePlainOne) {
+  ATU_REQUIRE_MODELS();
+  const fs::path photo = testing::opencv_data_dir() / "messi5.jpg";
+  if (!fs::exists(photo)) GTEST_SKIP() << "opencv-doc's messi5.jpg not installed";
+  const Image image = io::read_image(photo);
+  const PoseResult plain = pose().detect(image);
+  BlazePoseOptions options;
+  options.mirror_average = true;
+  BlazePose mirrored_too(options);
+  const PoseResult averaged = mirrored_too.detect(image);
+  ASSERT_TRUE(plain.found);
+  ASSERT_TRUE(averaged.found);
+  EXPECT_EQ(averaged.roi.cx, plain.roi.cx);  // the same detection, the same crop
+  double worst = 0;
+  for (int k : {0, 11, 12, 13, 14, 15, 16, 23, 24, 25, 26}) {
+    worst = std::max(worst, std::hypot(averaged.landmarks[k].x - plain.landmarks[k].x, averaged.landmarks[k].y - plain.landmarks[k].y));
+    // The metric points across the image within 8 cm (a wrongly signed mirrored x would put
+    // the average of the right wrist ~70 cm off); their depth is the model's guess, and its
+    // mirrored guess of this torso's lean differs by 15 cm.
+    EXPECT_LT((averaged.world[k] - plain.world[k]).head<2>().norm(), 0.08) << k;
+  }
+  EXPECT_LT(worst, 12.0);
+  std::printf("messi5: the mirror average lies at most %.1f px from the plain reading\n", worst);
+  for (int pair : {11, 23}) {  // the left ends stay on the plain reading's side
+    EXPECT_GT((averaged.landmarks[pair].x - averaged.landmarks[pair + 1].x) * (plain.landmarks[pair].x - plain.landmarks[pair + 1].x), 0);
   }
 }
 

@@ -9,14 +9,8 @@ namespace atu::vision {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-constexpr int kFirstLowerLandmark = 23;  // hips, knees, ankles, heels, feet; 0-22 the upper body
 
 bool in_half(int landmark, BodyHalf half) { return (landmark >= kFirstLowerLandmark) == (half == BodyHalf::kLower); }
-
-// The half's torso line (left minus right): the shoulders for the upper body, the hips for the lower.
-std::array<int, 2> torso_line(BodyHalf half) {
-  return half == BodyHalf::kLower ? std::array<int, 2>{23, 24} : std::array<int, 2>{11, 12};
-}
 
 // A torso line's heading about the vertical in both readings, and how much it says: its
 // horizontal fraction (a line seen along the vertical has no heading), 0 when an end is

@@ -26,6 +26,12 @@ void swap_left_right_labels(std::array<Landmark, 33>& landmarks);
 
 // The upper half: landmarks 0-22 (face, shoulders, arms, hands); the lower: 23-32 (hips, legs, feet).
 enum class BodyHalf { kUpper, kLower };
+inline constexpr int kFirstLowerLandmark = 23;
+
+// The half's torso line (left, right): the shoulders for the upper half, the hips for the lower.
+inline std::array<int, 2> torso_line(BodyHalf half) {
+  return half == BodyHalf::kLower ? std::array<int, 2>{23, 24} : std::array<int, 2>{11, 12};
+}
 
 // The half's other reading: its labels exchanged, and its depth negated about the hips'
 // midpoint (the metric landmarks' z and the image landmarks' relative z), which keeps every
