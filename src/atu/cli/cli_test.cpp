@@ -445,6 +445,19 @@ TEST(Cli, LandmarksOnAPhotoAndAVideoMarkFramesWithoutAPerson) {
   for (int i = 0; i < 6; ++i) EXPECT_EQ(vj["frames"][i]["found"].get<bool>(), i != 2 && i != 3) << i;
   EXPECT_EQ(vj["frames_with_person"], 4);
   EXPECT_EQ(io::read_video(dir / "v.mp4").frames.size(), 6u);
+  // The mirrored second reading marks the same frames, and lands beside the plain reading.
+  const CommandResult m = run_atu("landmarks " + (dir / "clip.mp4").string() + " --model lite --mirror -o " +
+                                      (dir / "m.json").string(),
+                                  dir);
+  ASSERT_EQ(m.status, 0) << m.err;
+  const nlohmann::json mj = nlohmann::json::parse(read_file(dir / "m.json", "test"));
+  ASSERT_EQ(mj["frames"].size(), 6u);
+  for (int i = 0; i < 6; ++i) EXPECT_EQ(mj["frames"][i]["found"].get<bool>(), i != 2 && i != 3) << i;
+  const nlohmann::json& plain_nose = vj["frames"][0]["landmarks"][0];
+  const nlohmann::json& mirrored_nose = mj["frames"][0]["landmarks"][0];
+  EXPECT_LT(std::hypot(plain_nose["x"].get<double>() - mirrored_nose["x"].get<double>(),
+                       plain_nose["y"].get<double>() - mirrored_nose["y"].get<double>()),
+            10.0);
 
   // Missing model: the message says how to install it; no output is left behind.
   const std::string env = "ATU_MODELS_DIR=" + (dir / "no-models").string() + " ";
