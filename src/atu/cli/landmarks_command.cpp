@@ -51,6 +51,9 @@ nlohmann::json frame_json(int index, const vision::PoseResult& r, const std::arr
   return f;
 }
 
+constexpr const char* kMirrorHelp =
+    "Average each reading with the landmark model's reading of the crop mirrored (twice its time)";
+
 }  // namespace
 
 void add_landmarks_commands(CLI::App& app, Commands& commands) {
@@ -68,8 +71,7 @@ void add_landmarks_commands(CLI::App& app, Commands& commands) {
   sub->add_option("--model", o->model, "Landmark model: lite, full or heavy")->capture_default_str();
   sub->add_option("--overlay", o->overlay, "Also draw the landmarks: .png for an image, .mp4 for a video");
   sub->add_option("--fps", o->fps, "Frame rate assumed for a folder of frames")->capture_default_str();
-  add_switch(sub, "mirror", o->mirror,
-             "Average each reading with the landmark model's reading of the crop mirrored (twice its time)");
+  add_switch(sub, "mirror", o->mirror, kMirrorHelp);
   commands.push_back({sub, [o] {
     vision::BlazePoseOptions options;
     options.model = o->model;
@@ -199,8 +201,7 @@ void add_bench_commands(CLI::App& app, Commands& commands) {
                    "3D error of joints triangulated from 16 views; and the detection rate on Debian's human.zae");
   lm->add_option("--model", o->models, "Body models to render (repeatable)")->capture_default_str();
   lm->add_option("--landmark-model", o->landmark_model, "lite, full or heavy")->capture_default_str();
-  add_switch(lm, "mirror", o->mirror,
-             "Average each reading with the landmark model's reading of the crop mirrored (twice its time)");
+  add_switch(lm, "mirror", o->mirror, kMirrorHelp);
   lm->add_option("--bvh", o->bvh, "Mocap clips whose frames pose the models too (missing files are skipped)")->capture_default_str();
   lm->add_option("--clip-frames", o->clip_frames, "Frames taken from each clip, evenly spaced")->check(CLI::Range(0, 1000))->capture_default_str();
   lm->add_option("--json", o->json, "Also write the results as JSON");

@@ -275,10 +275,7 @@ PoseResult landmark_pass(const TfLiteInterpreter& landmarker, const BlazePoseOpt
     result.roi_points[k] = rect_point(roi, normalized[33 + k].x(), normalized[33 + k].y()) + Eigen::Vector2d::Constant(kToAtu);
   }
   result.next_roi = BlazePose::roi_from_points(result.roi_points[0], result.roi_points[1]);
-  if (mirrored) {
-    swap_left_right_labels(result.landmarks);
-    for (const auto& pair : kLeftRightLandmarks) std::swap(result.world[pair[0]], result.world[pair[1]]);
-  }
+  if (mirrored) swap_left_right_labels(result);
   if (options.segmentation && !mirrored) {
     const torch::Tensor mask = torch::sigmoid(out[2][0].squeeze(-1)).contiguous();  // (256, 256)
     const auto m = mask.accessor<float, 2>();

@@ -129,6 +129,15 @@ TEST(BlazePose, TheMirroredReadingAveragesBesideThePlainOne) {
     EXPECT_LT((averaged.world[k] - plain.world[k]).head<2>().norm(), 0.08) << k;
   }
   EXPECT_LT(worst, 12.0);
+  // The mirrored reading did get in, in both halves: one whose labels were left crossed would
+  // be refused by the halves' check and leave the plain reading as it was.
+  for (const auto& [first, last] : {std::pair{0, 23}, std::pair{23, 33}}) {
+    double moved = 0;
+    for (int k = first; k < last; ++k) {
+      moved = std::max(moved, std::hypot(averaged.landmarks[k].x - plain.landmarks[k].x, averaged.landmarks[k].y - plain.landmarks[k].y));
+    }
+    EXPECT_GT(moved, 0.1) << "landmarks " << first << "-" << last - 1;
+  }
   std::printf("messi5: the mirror average lies at most %.1f px from the plain reading\n", worst);
   for (int pair : {11, 23}) {  // the left ends stay on the plain reading's side
     EXPECT_GT((averaged.landmarks[pair].x - averaged.landmarks[pair + 1].x) * (plain.landmarks[pair].x - plain.landmarks[pair + 1].x), 0);

@@ -88,6 +88,11 @@ void swap_left_right_labels(std::array<Landmark, 33>& landmarks) {
   for (const auto& pair : kLeftRightLandmarks) std::swap(landmarks[pair[0]], landmarks[pair[1]]);
 }
 
+void swap_left_right_labels(PoseResult& frame) {
+  swap_left_right_labels(frame.landmarks);
+  for (const auto& pair : kLeftRightLandmarks) std::swap(frame.world[pair[0]], frame.world[pair[1]]);
+}
+
 void mirror_reading(PoseResult& frame, BodyHalf half) {
   for (const auto& pair : kLeftRightLandmarks) {
     if (!in_half(pair[0], half)) continue;

@@ -23,6 +23,8 @@ inline constexpr int kLeftRightLandmarks[16][2] = {{1, 4},   {2, 5},   {3, 6},  
 
 // Exchanges the left and right labels (positions, visibility, presence).
 void swap_left_right_labels(std::array<Landmark, 33>& landmarks);
+// The same for a whole reading: its image landmarks and its metric ones.
+void swap_left_right_labels(PoseResult& frame);
 
 // The upper half: landmarks 0-22 (face, shoulders, arms, hands); the lower: 23-32 (hips, legs, feet).
 enum class BodyHalf { kUpper, kLower };
