@@ -20,19 +20,25 @@ torch::Tensor vertex_normals(const torch::Tensor& vertices, const torch::Tensor&
 }
 
 LambertRender render_lambert(const torch::Tensor& vertices, const torch::Tensor& faces, const render::Camera& camera,
-                             int height, int width, const render::ShadeOptions& shade,
+                             int height, int width, const ShadingTermOptions& options,
                              const torch::Tensor& vertex_weight) {
+  const render::ShadeOptions& shade = options.shade;
   const torch::Tensor R = render::cam_from_world_rotations({camera}, 1, vertices.options())[0];  // (3,3)
   const torch::Tensor t = torch::tensor({camera.cam_from_world_translation.x(), camera.cam_from_world_translation.y(),
                                          camera.cam_from_world_translation.z()}).to(vertices.scalar_type());
   const torch::Tensor normals_in_cam = torch::matmul(vertex_normals(vertices, faces), R.t());  // (B,V,3)
-  // The weight rides along as a fourth channel, without gradient.
+  // The weight and the depth ride along as further channels, without gradient.
   const bool weighted = vertex_weight.defined();
-  const torch::Tensor attributes =
-      weighted ? torch::cat({normals_in_cam, vertex_weight.to(vertices.scalar_type()).view({1, -1, 1})
-                                                 .expand({normals_in_cam.size(0), -1, 1})},
-                            -1)
-               : normals_in_cam;
+  const bool occluding = options.occlusion_margin > 0;
+  std::vector<torch::Tensor> channels{normals_in_cam};
+  if (weighted) {
+    channels.push_back(vertex_weight.to(vertices.scalar_type()).view({1, -1, 1}).expand({normals_in_cam.size(0), -1, 1}));
+  }
+  if (occluding) {
+    torch::NoGradGuard no_grad;
+    channels.push_back((torch::matmul(vertices.detach(), R.t()) + t).slice(-1, 2, 3));  // camera-space depth
+  }
+  const torch::Tensor attributes = channels.size() == 1 ? normals_in_cam : torch::cat(channels, -1);
   const render::Interpolated r = render::interpolate(vertices, faces, {camera}, height, width, attributes);
   // Which side of each face the camera sees, as render_shaded decides it: the face normal
   // against the viewing ray to a corner.
@@ -49,19 +55,51 @@ LambertRender render_lambert(const torch::Tensor& vertices, const torch::Tensor&
   }
   const Eigen::Vector3f l = shade.light_in_cam.normalized();
   const torch::Tensor light = torch::tensor({l.x(), l.y(), l.z()}).to(vertices.scalar_type());
-  const torch::Tensor n = weighted ? r.image.slice(-1, 0, 3) : r.image;  // (B,h,w,3)
+  const torch::Tensor n = channels.size() == 1 ? r.image : r.image.slice(-1, 0, 3);  // (B,h,w,3)
   const torch::Tensor lambert = torch::relu(side * (n * light).sum(-1) / n.norm(2, -1).clamp_min(1e-8));
   const torch::Tensor covered = r.mask.to(vertices.scalar_type());
   LambertRender out{shade.albedo * (shade.ambient + (1 - shade.ambient) * lambert) * covered, r.mask, {}};
   if (weighted) out.weight = r.image.select(-1, 3).detach();
+  if (occluding) {
+    const torch::Tensor edges = occlusion_edge_weight(r.image.select(-1, weighted ? 4 : 3).detach(), r.mask,
+                                                      options.occlusion_margin, options.occlusion_step);
+    out.weight = weighted ? out.weight * edges : edges;
+  }
   return out;
+}
+
+torch::Tensor occlusion_edge_weight(const torch::Tensor& depth, const torch::Tensor& covered, double margin, double step) {
+  if (!(margin >= 0) || !(step > 0)) {
+    fail(ErrorCode::kBadValue, "tracking", "", "the shading term's occlusion margin must be >= 0 and its depth step > 0, not {} and {}",
+         margin, step);
+  }
+  torch::NoGradGuard no_grad;
+  const torch::Tensor d = depth.to(torch::kFloat32);
+  const torch::Tensor c = covered.to(torch::kBool);
+  // A 4-neighbour pair, both covered, whose depths differ by more than step marks both pixels.
+  const auto step_between = [&](int64_t dim) {
+    const int64_t n = d.size(dim);
+    const torch::Tensor a = d.narrow(dim, 0, n - 1), b = d.narrow(dim, 1, n - 1);
+    return c.narrow(dim, 0, n - 1) & c.narrow(dim, 1, n - 1) & ((a - b).abs() > step);
+  };
+  torch::Tensor edge = torch::zeros_like(c);
+  for (const int64_t dim : {1, 2}) {
+    const torch::Tensor pair = step_between(dim);
+    const int64_t n = d.size(dim);
+    edge.narrow(dim, 0, n - 1).logical_or_(pair);
+    edge.narrow(dim, 1, n - 1).logical_or_(pair);
+  }
+  const int64_t r = static_cast<int64_t>(margin);
+  torch::Tensor near_edge = edge.to(torch::kFloat32);
+  if (r > 0) near_edge = torch::max_pool2d(near_edge.unsqueeze(1), {2 * r + 1, 2 * r + 1}, {1, 1}, {r, r}).squeeze(1);
+  return (1 - near_edge).to(depth.scalar_type());
 }
 
 torch::Tensor shading_loss(const torch::Tensor& vertices, const torch::Tensor& faces, const render::Camera& camera,
                            const torch::Tensor& observed_intensity, const torch::Tensor& observed_silhouette,
                            const ShadingTermOptions& o) {
   const int height = static_cast<int>(observed_intensity.size(1)), width = static_cast<int>(observed_intensity.size(2));
-  return shading_loss(render_lambert(vertices, faces, camera, height, width, o.shade), observed_intensity, observed_silhouette, o);
+  return shading_loss(render_lambert(vertices, faces, camera, height, width, o), observed_intensity, observed_silhouette, o);
 }
 
 torch::Tensor shading_loss(const LambertRender& r, const torch::Tensor& observed_intensity,

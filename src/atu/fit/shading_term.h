@@ -26,6 +26,12 @@ struct ShadingTermOptions {
   double charbonnier = 0.02;   // sqrt(r^2 + c^2) - c, r in [0,1] grey levels
   double interior = 0.999;     // observed silhouette fraction above which a pixel is inside
   bool fit_gain = true;        // per-frame gain and offset of the rendered grey onto the video's
+  // Pixels within this many pixels of an occlusion edge inside the render (a limb in front of
+  // the body, a fist before the face) are left out of the term (0: none). There a render a few
+  // pixels off the video puts one surface's shading on the other's, and the residual turns the
+  // surfaces rather than moving them.
+  double occlusion_margin = 0;
+  double occlusion_step = 0.05;  // metres of depth between neighbouring pixels that make such an edge
 };
 
 // Area-weighted unit vertex normals (B,V,3) of vertices (B,V,3) float32, faces (F,3) int64.
@@ -40,10 +46,19 @@ struct LambertRender {
 // The conditioning look without antialiasing: smooth normals, two-sided (a face seen from
 // behind is lit as its front), headlight in the camera frame. vertices (B,V,3) world;
 // vertex_weight (V) float32 >= 0, when defined, is interpolated into the render's weight (how
-// much each pixel's residual counts in shading_loss; no gradient).
+// much each pixel's residual counts in shading_loss; no gradient). With
+// options.occlusion_margin > 0 the weight is also 0 near the render's occlusion edges
+// (occlusion_edge_weight).
 LambertRender render_lambert(const torch::Tensor& vertices, const torch::Tensor& faces, const render::Camera& camera,
-                             int height, int width, const render::ShadeOptions& shade,
+                             int height, int width, const ShadingTermOptions& options,
                              const torch::Tensor& vertex_weight = {});
+
+// 0 within margin pixels (a square of side 2 margin + 1) of an occlusion edge, 1 elsewhere:
+// (B,h,w) float32 of depth (B,h,w) float32, the camera-space depth of covered pixels, and
+// covered (B,h,w) bool. An edge joins two covered 4-neighbours whose depths differ by more than
+// step; the outline against the background is not one (the observed silhouette's interior
+// already leaves it out). margin >= 0, step > 0.
+torch::Tensor occlusion_edge_weight(const torch::Tensor& depth, const torch::Tensor& covered, double margin, double step);
 
 // The term: mean Charbonnier residual over pixels covered by the render and inside the
 // observed silhouette (each times the render's weight where it has one), frames with fewer

@@ -87,7 +87,7 @@ TEST(ShadingTerm, LambertRenderMatchesTheConditioningRenderAndIsTwoSided) {
   render::ShadeOptions shade;
   shade.supersample = 1;
   const torch::Tensor reference = grey_of(render::render_shaded(sphere.vertices, sphere.faces, camera, shade));
-  const LambertRender r = render_lambert(tensor_of(sphere.vertices), faces_of(sphere.faces), camera, 80, 64, shade);
+  const LambertRender r = render_lambert(tensor_of(sphere.vertices), faces_of(sphere.faces), camera, 80, 64, ShadingTermOptions{shade});
   const torch::Tensor covered = r.mask.to(torch::kFloat32);
   EXPECT_GT(covered.sum().item<double>(), 0.3 * 64 * 80);
   // The reference rounds to 8 bits.
@@ -98,7 +98,7 @@ TEST(ShadingTerm, LambertRenderMatchesTheConditioningRenderAndIsTwoSided) {
   // Inside out (faces flipped): the same image.
   MatX3i flipped = sphere.faces;
   flipped.col(1).swap(flipped.col(2));
-  const LambertRender inside_out = render_lambert(tensor_of(sphere.vertices), faces_of(flipped), camera, 80, 64, shade);
+  const LambertRender inside_out = render_lambert(tensor_of(sphere.vertices), faces_of(flipped), camera, 80, 64, ShadingTermOptions{shade});
   EXPECT_LT((inside_out.intensity - r.intensity).abs().max().item<double>(), 1e-5);
 }
 
@@ -131,8 +131,8 @@ TEST(ShadingTerm, VertexWeightsScaleThePixelsTheyCover) {
   const torch::Tensor R = body::axis_angle_to_matrix(torch::tensor({{0.0f, 0.26f, 0.0f}}))[0];
   const torch::Tensor turned = torch::matmul(tensor_of(box.scene.mesh.vertices), R.t());
   const int64_t V = turned.size(1);
-  const LambertRender plain = render_lambert(turned, f, camera, 64, 48, shade);
-  const LambertRender ones = render_lambert(turned, f, camera, 64, 48, shade, torch::ones({V}));
+  const LambertRender plain = render_lambert(turned, f, camera, 64, 48, ShadingTermOptions{shade});
+  const LambertRender ones = render_lambert(turned, f, camera, 64, 48, ShadingTermOptions{shade}, torch::ones({V}));
   EXPECT_FALSE(plain.weight.defined());
   EXPECT_TRUE(torch::equal(plain.intensity, ones.intensity));
   const auto loss = [&](const LambertRender& r) {
@@ -140,11 +140,11 @@ TEST(ShadingTerm, VertexWeightsScaleThePixelsTheyCover) {
   };
   const double unweighted = loss(plain);
   EXPECT_NEAR(loss(ones), unweighted, 1e-7 + 1e-6 * unweighted);
-  EXPECT_NEAR(loss(render_lambert(turned, f, camera, 64, 48, shade, torch::full({V}, 3.0f))), 3 * unweighted,
+  EXPECT_NEAR(loss(render_lambert(turned, f, camera, 64, 48, ShadingTermOptions{shade}, torch::full({V}, 3.0f))), 3 * unweighted,
               1e-6 + 1e-5 * unweighted);
   // The box's upper vertices (y > 0) weighted 3: every weight between 1 and 3, the top's pixels 3.
   const torch::Tensor upper = (turned[0].select(1, 1) > 0).to(torch::kFloat32);
-  const LambertRender half = render_lambert(turned, f, camera, 64, 48, shade, 1 + 2 * upper);
+  const LambertRender half = render_lambert(turned, f, camera, 64, 48, ShadingTermOptions{shade}, 1 + 2 * upper);
   const torch::Tensor w = half.weight.masked_select(half.mask);
   EXPECT_GE(w.min().item<double>(), 1 - 1e-5);
   EXPECT_LE(w.max().item<double>(), 3 + 1e-5);
@@ -152,6 +152,68 @@ TEST(ShadingTerm, VertexWeightsScaleThePixelsTheyCover) {
   const double weighted = loss(half);
   EXPECT_GT(weighted, unweighted);
   EXPECT_LT(weighted, 3 * unweighted);
+}
+
+// A square 0.5 m in front of a plane that recedes 1 cm per pixel: its outline inside the
+// plane is an occlusion edge, the plane's slope and its outline against the empty border are not.
+TEST(ShadingTerm, OcclusionEdgesAreTheDepthStepsBetweenCoveredPixels) {
+  const int64_t n = 20;
+  torch::Tensor depth = 2 + 0.01 * torch::arange(n, torch::kFloat32).view({1, 1, n}).expand({1, n, n}).clone();
+  depth.slice(1, 7, 13).slice(2, 7, 13).sub_(0.5);
+  torch::Tensor covered = torch::ones({1, n, n}, torch::kBool);
+  covered.slice(1, 0, 1).fill_(false);  // an empty top row
+  const auto at = [](const torch::Tensor& w, int64_t y, int64_t x) { return w[0][y][x].item<double>(); };
+  const torch::Tensor on_edges = occlusion_edge_weight(depth, covered, 0, 0.05);
+  EXPECT_EQ(at(on_edges, 7, 7), 0.0);    // the square's corner
+  EXPECT_EQ(at(on_edges, 6, 9), 0.0);    // the plane beside its top side
+  EXPECT_EQ(at(on_edges, 10, 10), 1.0);  // the square's middle
+  EXPECT_EQ(at(on_edges, 6, 6), 1.0);    // diagonal to the corner: no 4-neighbour across
+  EXPECT_EQ(at(on_edges, 1, 10), 1.0);   // beside the empty row
+  EXPECT_EQ(on_edges.numel() - on_edges.sum().item<double>(), 20 + 24);  // the square's outline and the plane's pixels beside it
+  const torch::Tensor margin2 = occlusion_edge_weight(depth, covered, 2, 0.05);
+  EXPECT_EQ(at(margin2, 5, 5), 0.0);  // two pixels from the plane's edge pixels (6, 7) and (7, 6)
+  EXPECT_EQ(at(margin2, 4, 4), 1.0);  // three
+  EXPECT_EQ(at(margin2, 10, 10), 0.0);  // the whole square lies within two pixels of its outline
+  EXPECT_EQ(at(margin2, 3, 10), 1.0);
+  EXPECT_EQ(at(margin2, 10, 3), 1.0);
+  // A step below the threshold is no edge; the slope at a step of 5 mm is one everywhere.
+  EXPECT_EQ(occlusion_edge_weight(depth, covered, 1, 0.6).min().item<double>(), 1.0);
+  EXPECT_EQ(occlusion_edge_weight(depth, covered, 0, 0.005).slice(1, 1).max().item<double>(), 0.0);
+  EXPECT_THROW(occlusion_edge_weight(depth, covered, -1, 0.05), Error);
+  EXPECT_THROW(occlusion_edge_weight(depth, covered, 1, 0), Error);
+}
+
+// A small box in front of a large one: the render's weight is 0 around the small box's outline
+// inside the large one and 1 elsewhere, times the vertex weights; the intensity is unchanged.
+TEST(ShadingTerm, RenderLeavesOutTheOcclusionEdgesAndKeepsTheVertexWeights) {
+  const geometry::TriangleMesh both =
+      geometry::concatenate(geometry::make_box(Eigen::Vector3f::Zero(), Eigen::Vector3f(1.0f, 1.0f, 0.2f)),
+                            geometry::make_box(Eigen::Vector3f(0, 0, 0.5f), Eigen::Vector3f(0.3f, 0.3f, 0.2f)));
+  const render::Camera camera = render::orbit_camera(0, 0, 3.0f, 40, 48, 48);  // on +Z, facing the near box
+  const torch::Tensor v = tensor_of(both.vertices), f = faces_of(both.faces);
+  ShadingTermOptions o;
+  o.shade.supersample = 1;
+  const LambertRender plain = render_lambert(v, f, camera, 48, 48, o);
+  o.occlusion_margin = 1;
+  const LambertRender edged = render_lambert(v, f, camera, 48, 48, o);
+  ASSERT_TRUE(edged.weight.defined());
+  EXPECT_TRUE(torch::equal(plain.intensity, edged.intensity));
+  const Eigen::Vector2f centre = camera.project(camera.to_camera(Eigen::Vector3f(0, 0, 0.6f)));
+  const Eigen::Vector2f corner = camera.project(camera.to_camera(Eigen::Vector3f(0.15f, 0.15f, 0.6f)));
+  const Eigen::Vector2f far_face = camera.project(camera.to_camera(Eigen::Vector3f(0.33f, 0.33f, 0.1f)));
+  const auto weight_at = [&](const Eigen::Vector2f& p) {
+    return edged.weight[0][static_cast<int64_t>(p.y())][static_cast<int64_t>(p.x())].item<double>();
+  };
+  EXPECT_EQ(weight_at(centre), 1.0);
+  EXPECT_EQ(weight_at(corner), 0.0);
+  EXPECT_EQ(weight_at(far_face), 1.0);  // the large box's face away from the small one
+  const double left_out = (edged.mask & (edged.weight == 0)).sum().item<double>();
+  const double side_px = 2 * (corner.x() - centre.x());
+  std::printf("%.0f pixels left out around a box of side %.1f pixels\n", left_out, side_px);
+  EXPECT_GT(left_out, 2 * 4 * side_px);  // a band around the small box ...
+  EXPECT_LT(left_out, 6 * 4 * side_px);  // ... a few pixels wide
+  const LambertRender weighted = render_lambert(v, f, camera, 48, 48, o, torch::full({v.size(1)}, 2.0f));
+  EXPECT_TRUE(torch::allclose(weighted.weight.masked_select(edged.mask), 2 * edged.weight.masked_select(edged.mask)));
 }
 
 // On the default body bound to itself (each vertex on a face of its own, one-hot): the soles

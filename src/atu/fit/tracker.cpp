@@ -575,7 +575,7 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
       LambertRender lambert;
       if (shading) {
         ScopedTimer timer(result.timings, "term shading (render)");
-        lambert = render_lambert(s.mesh, faces, sil_camera, sil_h, sil_w, o.shading.shade, shading_vertex_weight);
+        lambert = render_lambert(s.mesh, faces, sil_camera, sil_h, sil_w, o.shading, shading_vertex_weight);
       }
       if (!warming_up) {
         ScopedTimer timer(result.timings, "term silhouette");
