@@ -48,8 +48,8 @@ void add_tracker_options(CLI::App* sub, fit::TrackerOptions& t) {
   sub->add_option("--silhouette-weight", t.silhouette_weight, "Weight of the silhouette term")->capture_default_str();
   sub->add_option("--shading-weight", t.shading_weight, "Weight of the shading term: the mesh in the conditioning look against the frames' grey levels (0: off, as in the paper)")->capture_default_str();
   sub->add_option("--shading-leg-weight", t.shading_leg_weight, "How much more the shading residual counts on the legs (1: as everywhere)")->check(CLI::NonNegativeNumber)->capture_default_str();
-  sub->add_option("--shading-occlusion-margin", t.shading.occlusion_margin, "Pixels of the shading render each side of an occlusion edge inside the body (a limb in front of it) left out of the shading term (0: none)")->check(CLI::Range(0.0, 50.0))->capture_default_str();
-  sub->add_option("--shading-occlusion-step", t.shading.occlusion_step, "Metres of depth between neighbouring pixels that make such an edge")->check(CLI::PositiveNumber)->capture_default_str();
+  sub->add_option("--shading-occlusion-margin", t.shading.occlusion_margin, "Image heights each side of an occlusion edge inside the body (a limb in front of it) left out of the shading term, rounded down to whole pixels of its render (0.00625: 2 of the 320-pixel silhouettes; 0: none)")->check(CLI::Range(0.0, 0.2))->capture_default_str();
+  sub->add_option("--shading-occlusion-step", t.shading.occlusion_step, "Depth, body heights, between neighbouring pixels that makes such an edge")->check(CLI::PositiveNumber)->capture_default_str();
   sub->add_option("--temporal-weight", t.temporal_weight, "Weight of the temporal term")->capture_default_str();
   sub->add_option("--acceleration-weight", t.acceleration_weight, "Weight of the second differences of 3D joints and translation, per (1/30 s)^2 (0: off, as in the paper)")->capture_default_str();
   sub->add_option("--output-smoothing", t.output_smoothing_s, "Standard deviation, seconds, of the Gaussian that smooths the tracked trajectory along time (0: off, as in the paper)")->check(CLI::Range(0.0, 10.0))->capture_default_str();

@@ -1,6 +1,7 @@
 #include "atu/fit/shading_term.h"
 
 #include <algorithm>
+#include <cmath>
 #include <vector>
 
 #include "atu/body/joint_names.h"
@@ -61,8 +62,10 @@ LambertRender render_lambert(const torch::Tensor& vertices, const torch::Tensor&
   LambertRender out{shade.albedo * (shade.ambient + (1 - shade.ambient) * lambert) * covered, r.mask, {}};
   if (weighted) out.weight = r.image.select(-1, 3).detach();
   if (occluding) {
+    // Whole pixels; the small term absorbs the rounding of margins meant as k pixels at this size.
+    const double margin_px = std::floor(options.occlusion_margin * height + 1e-6);
     const torch::Tensor edges = occlusion_edge_weight(r.image.select(-1, weighted ? 4 : 3).detach(), r.mask,
-                                                      options.occlusion_margin, options.occlusion_step);
+                                                      margin_px, options.occlusion_step);
     out.weight = weighted ? out.weight * edges : edges;
   }
   return out;

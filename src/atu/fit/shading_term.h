@@ -26,12 +26,14 @@ struct ShadingTermOptions {
   double charbonnier = 0.02;   // sqrt(r^2 + c^2) - c, r in [0,1] grey levels
   double interior = 0.999;     // observed silhouette fraction above which a pixel is inside
   bool fit_gain = true;        // per-frame gain and offset of the rendered grey onto the video's
-  // Pixels within this many pixels of an occlusion edge inside the render (a limb in front of
-  // the body, a fist before the face) are left out of the term (0: none). There a render a few
-  // pixels off the video puts one surface's shading on the other's, and the residual turns the
-  // surfaces rather than moving them.
+  // Pixels near an occlusion edge inside the render (a limb in front of the body, a fist before
+  // the face) are left out of the term: those within this many image heights of the render,
+  // rounded down to whole pixels (so a margin under one pixel leaves out the edge's own pixels;
+  // 0: none). There a render a few pixels off the video puts one surface's shading on the
+  // other's, and the residual turns the surfaces rather than moving them.
   double occlusion_margin = 0;
-  double occlusion_step = 0.05;  // metres of depth between neighbouring pixels that make such an edge
+  double occlusion_step = 0.05;  // depth between neighbouring pixels that makes such an edge (the tracker's
+                                 // units: body heights)
 };
 
 // Area-weighted unit vertex normals (B,V,3) of vertices (B,V,3) float32, faces (F,3) int64.
@@ -48,12 +50,13 @@ struct LambertRender {
 // vertex_weight (V) float32 >= 0, when defined, is interpolated into the render's weight (how
 // much each pixel's residual counts in shading_loss; no gradient). With
 // options.occlusion_margin > 0 the weight is also 0 near the render's occlusion edges
-// (occlusion_edge_weight).
+// (occlusion_edge_weight, margin times height pixels).
 LambertRender render_lambert(const torch::Tensor& vertices, const torch::Tensor& faces, const render::Camera& camera,
                              int height, int width, const ShadingTermOptions& options,
                              const torch::Tensor& vertex_weight = {});
 
-// 0 within margin pixels (a square of side 2 margin + 1) of an occlusion edge, 1 elsewhere:
+// 0 within margin pixels (a square of side 2 margin + 1, margin rounded down) of an occlusion
+// edge, 1 elsewhere:
 // (B,h,w) float32 of depth (B,h,w) float32, the camera-space depth of covered pixels, and
 // covered (B,h,w) bool. An edge joins two covered 4-neighbours whose depths differ by more than
 // step; the outline against the background is not one (the observed silhouette's interior

@@ -194,7 +194,7 @@ TEST(ShadingTerm, RenderLeavesOutTheOcclusionEdgesAndKeepsTheVertexWeights) {
   ShadingTermOptions o;
   o.shade.supersample = 1;
   const LambertRender plain = render_lambert(v, f, camera, 48, 48, o);
-  o.occlusion_margin = 1;
+  o.occlusion_margin = 1.0 / 48;  // one pixel
   const LambertRender edged = render_lambert(v, f, camera, 48, 48, o);
   ASSERT_TRUE(edged.weight.defined());
   EXPECT_TRUE(torch::equal(plain.intensity, edged.intensity));

@@ -137,15 +137,23 @@ struct TrackerOptions {
   double silhouette_weight = 1.0;
   // The frames' shading against the mesh's in the conditioning look (fit/shading_term.h);
   // on by default: without it the development set's walk has MPJPE 0.080 m instead of
-  // 0.050 m (README, Tracking, ablations).
-  double shading_weight = 1.0;
+  // 0.050 m (README, Tracking, ablations). Weight 2 with the occlusion edges left out (below);
+  // without them 1, since at 2 a fist before the face was pulled off its 2D targets.
+  double shading_weight = 2.0;
   // How much more the shading residual counts on the legs (not in the paper; 1: as everywhere):
   // each mesh vertex's weight is 1 + (shading_leg_weight - 1) times the share of its body
   // point skinned to the hips and the joints below them. The legs' swing in depth barely
   // changes their silhouette or BlazePose's 3D landmarks, but it tilts their surface towards
   // or away from the conditioning light, which comes from above.
   double shading_leg_weight = 1.0;
-  ShadingTermOptions shading;
+  // The term's options; the tracker leaves out 1/160 of the render's height (2 pixels of the
+  // working resolution's 320-pixel silhouettes) each side of the render's occlusion edges, where
+  // a limb a few pixels off its place in the video puts the shading of one surface on the other.
+  ShadingTermOptions shading = [] {
+    ShadingTermOptions s;
+    s.occlusion_margin = 1.0 / 160;
+    return s;
+  }();
   double feature_weight = 0.0;
   double temporal_weight = 0.1;
   // Second differences of the 3D joints and the translation within a batch, scaled to 30 fps

@@ -186,7 +186,7 @@ TEST(Tracker, ShadingResolvesDepthThatTwoDimensionsLeaveOpen) {
   TrackerOptions o = quick_options();
   o.shading_weight = 0.0;
   const TrackingResult plain = track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, s->obs, nullptr, o);
-  o.shading_weight = 1.0;
+  o.shading_weight = TrackerOptions{}.shading_weight;  // the default's, with its occlusion edges left out
   const TrackingResult shaded = track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, s->obs, nullptr, o);
   const double without = mpjpe(plain.body_joints, s->gt_joints), with = mpjpe(shaded.body_joints, s->gt_joints);
   std::printf("MPJPE (normalised units): landmarks and silhouettes %.4f, with shading %.4f\n", without, with);
@@ -306,6 +306,10 @@ JitterRuns track_jittery_sequence(const std::function<void(TrackerOptions&)>& ch
   s.obs.landmarks.slice(2, 0, 2).add_(4.0 * torch::randn({s.obs.frames(), 33, 2}));
   TrackerOptions o = quick_options();
   o.acceleration_weight = 0.0;
+  // Nor the shading: the synthetic frames' shading is exact, and at the default weight it holds
+  // the track against the landmarks' noise by itself (the acceleration term then lowered the
+  // jitter by 7%, not the 20% asked).
+  o.shading_weight = 0.0;
   runs.before = track(s.model, s.registration, s.binding, s.rest, s.model.data().faces, s.obs, nullptr, o);
   change(o);
   runs.after = track(s.model, s.registration, s.binding, s.rest, s.model.data().faces, s.obs, nullptr, o);
