@@ -62,7 +62,8 @@ LambertRender render_lambert(const torch::Tensor& vertices, const torch::Tensor&
   LambertRender out{shade.albedo * (shade.ambient + (1 - shade.ambient) * lambert) * covered, r.mask, {}};
   if (weighted) out.weight = r.image.select(-1, 3).detach();
   if (occluding) {
-    // Whole pixels; the small term absorbs the rounding of margins meant as k pixels at this size.
+    // Whole pixels; the 1e-6 keeps a margin meant as k pixels at this size (k / height) from
+    // rounding down to k - 1.
     const double margin_px = std::floor(options.occlusion_margin * height + 1e-6);
     const torch::Tensor edges = occlusion_edge_weight(r.image.select(-1, weighted ? 4 : 3).detach(), r.mask,
                                                       margin_px, options.occlusion_step);

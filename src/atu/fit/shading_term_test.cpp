@@ -176,7 +176,8 @@ TEST(ShadingTerm, OcclusionEdgesAreTheDepthStepsBetweenCoveredPixels) {
   EXPECT_EQ(at(margin2, 10, 10), 0.0);  // the whole square lies within two pixels of its outline
   EXPECT_EQ(at(margin2, 3, 10), 1.0);
   EXPECT_EQ(at(margin2, 10, 3), 1.0);
-  // A step below the threshold is no edge; the slope at a step of 5 mm is one everywhere.
+  // A step below the threshold is no edge; with a threshold of 5 mm the plane's slope (1 cm per
+  // pixel) is an edge everywhere.
   EXPECT_EQ(occlusion_edge_weight(depth, covered, 1, 0.6).min().item<double>(), 1.0);
   EXPECT_EQ(occlusion_edge_weight(depth, covered, 0, 0.005).slice(1, 1).max().item<double>(), 0.0);
   EXPECT_THROW(occlusion_edge_weight(depth, covered, -1, 0.05), Error);
