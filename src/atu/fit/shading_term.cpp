@@ -28,6 +28,7 @@ LambertRender render_lambert(const torch::Tensor& vertices, const torch::Tensor&
   const torch::Tensor t = torch::tensor({camera.cam_from_world_translation.x(), camera.cam_from_world_translation.y(),
                                          camera.cam_from_world_translation.z()}).to(vertices.scalar_type());
   const torch::Tensor normals_in_cam = torch::matmul(vertex_normals(vertices, faces), R.t());  // (B,V,3)
+  const torch::Tensor in_cam = torch::matmul(vertices.detach(), R.t()) + t;  // (B,V,3), no gradient
   // The weight and the depth ride along as further channels, without gradient.
   const bool weighted = vertex_weight.defined();
   const bool occluding = options.occlusion_margin > 0;
@@ -35,10 +36,7 @@ LambertRender render_lambert(const torch::Tensor& vertices, const torch::Tensor&
   if (weighted) {
     channels.push_back(vertex_weight.to(vertices.scalar_type()).view({1, -1, 1}).expand({normals_in_cam.size(0), -1, 1}));
   }
-  if (occluding) {
-    torch::NoGradGuard no_grad;
-    channels.push_back((torch::matmul(vertices.detach(), R.t()) + t).slice(-1, 2, 3));  // camera-space depth
-  }
+  if (occluding) channels.push_back(in_cam.slice(-1, 2, 3));  // camera-space depth
   const torch::Tensor attributes = channels.size() == 1 ? normals_in_cam : torch::cat(channels, -1);
   const render::Interpolated r = render::interpolate(vertices, faces, {camera}, height, width, attributes);
   // Which side of each face the camera sees, as render_shaded decides it: the face normal
@@ -46,7 +44,6 @@ LambertRender render_lambert(const torch::Tensor& vertices, const torch::Tensor&
   torch::Tensor side;
   {
     torch::NoGradGuard no_grad;
-    const torch::Tensor in_cam = torch::matmul(vertices.detach(), R.t()) + t;  // (B,V,3)
     const torch::Tensor p0 = in_cam.index_select(1, faces.select(1, 0));
     const torch::Tensor fn = torch::cross(in_cam.index_select(1, faces.select(1, 1)) - p0,
                                           in_cam.index_select(1, faces.select(1, 2)) - p0, -1);

@@ -40,11 +40,7 @@ double seconds_since(std::chrono::steady_clock::time_point start) {
 // Everything the tracker's result depends on, as text for the stage digest.
 std::string tracker_settings(const TrackingStageOptions& t) {
   const fit::TrackerOptions& o = t.tracker;
-  // Settings added later join the text only away from their defaults, so that the digests of
-  // stages run before them stay valid.
-  std::string added;
-  if (o.shading.occlusion_margin > 0) added += fmt::format(" occlusion {:g} {:g}", o.shading.occlusion_margin, o.shading.occlusion_step);
-  return fmt::format("{} {} {} {} {:g} {:g} {} {:g} {:g} {:g} {:g} {:g} {:g} {:g} {:g} {} {:g} {} {} {} {} {} {:g} {} {:g} {:g} {} {:g} {:g} {:g} {} {:g} {:g} {:g} {:g} {:g} {:g} {:g} {:g} {:g} {} {} {:g} {:g} {} {:g} {:g} {:g} {} {} {:g} {:g} {:g} {:g} {:g} {}",
+  return fmt::format("{} {} {} {} {:g} {:g} {} {:g} {:g} {:g} {:g} {:g} {:g} {:g} {:g} {} {:g} {} {} {} {} {} {:g} {} {:g} {:g} {} {:g} {:g} {:g} {} {:g} {:g} {:g} {:g} {:g} {:g} {:g} {:g} {:g} {} {} {:g} {:g} {} {:g} {:g} {:g} {} {} {:g} {:g} {:g} {:g} {:g} {} {:g} {:g}",
                      t.width, t.height, o.iterations, o.batch, o.learning_rate, o.per_frame_learning_rate, o.offsets,
                      o.joint_weight, o.silhouette_weight, o.temporal_weight, o.bending_weight, o.pose_weight,
                      o.limit_weight, o.arap_weight, o.gm_sigma, o.converge_window, o.trajectory.output_scale,
@@ -57,8 +53,8 @@ std::string tracker_settings(const TrackingStageOptions& t) {
                      o.poor_fit_threshold, o.diverged_fraction, o.restarts, o.floor_weight, o.floor_tolerance,
                      o.refit_fraction, o.refits, o.world_leg_depth, o.still_feet_weight,
                      o.foot_contacts.still_speed, o.foot_contacts.height_zone, o.world_leg_dead_zone,
-                     o.shading_leg_weight, o.landmark_bias_follows_limbs, o.world_spine_keep, o.world_arm_dead_zone) +
-         added;
+                     o.shading_leg_weight, o.landmark_bias_follows_limbs, o.world_spine_keep, o.world_arm_dead_zone,
+                     o.shading.occlusion_margin, o.shading.occlusion_step);
 }
 
 fs::path clip_path(const AnimateOptions& o, double* start_s, std::string* reason) {
