@@ -1,8 +1,8 @@
 // The tracker's shading term at its working setting: the Lambert render of a batch of 8 frames
 // at the silhouettes' size (half of 384x640), the term, and the backward pass to the vertices,
 // one thread, with and without the occlusion edges (which need the render's depth). The body is
-// the default body seen from 0 to 70 degrees, so the far arm passes behind the torso and the
-// near arm in front of it, as the benchmark's turning walks do.
+// the default body turned 0 to 70 degrees across the batch, so that in the turned frames an arm
+// lies in front of the torso and the render has occlusion edges to find.
 // Run: build/release/bench/shading_term_benchmark
 #include <ATen/Parallel.h>
 #include <cmath>
