@@ -346,6 +346,34 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
     for (int f = 0; f < T; f += 64) points.push_back(deform(torch::arange(f, std::min(T, f + 64), torch::kInt64), false).points.blazepose);
     return landmark_fit_of(torch::cat(points));
   };
+  // Every frame's residuals through the output filter: what the fit returns.
+  const auto returned_residuals = [&] {
+    torch::NoGradGuard no_grad;
+    const TrajectoryOutput all = trajectory->forward(torch::arange(T, torch::kInt64));
+    const double sigma = o.output_smoothing_s * obs.fps;
+    TrajectoryOutput r;
+    r.pose_delta = gaussian_smooth_in_time(all.pose_delta, sigma, SequenceEdges::kOddReflect);
+    r.rotation_delta = gaussian_smooth_in_time(all.rotation_delta, sigma, SequenceEdges::kOddReflect);
+    r.translation_delta = gaussian_smooth_in_time(all.translation_delta, sigma, SequenceEdges::kOddReflect);
+    return r;
+  };
+  // The fit of the track the tracker would return now, filter included: a jittery trajectory
+  // the filter moves off its landmarks is judged as returned (the guard after the full fit).
+  const auto fit_of_returned_track = [&] {
+    torch::NoGradGuard no_grad;
+    const TrajectoryOutput r = returned_residuals();
+    std::vector<torch::Tensor> points;
+    for (int f = 0; f < T; f += 64) {
+      const int64_t end = std::min(T, f + 64);
+      points.push_back(deform
+                           .from_residuals(torch::arange(f, end, torch::kInt64),
+                                           {r.pose_delta.slice(0, f, end), r.rotation_delta.slice(0, f, end),
+                                            r.translation_delta.slice(0, f, end)},
+                                           false)
+                           .points.blazepose);
+    }
+    return landmark_fit_of(torch::cat(points));
+  };
   // The trajectory's parameters set to `values`, Adam's moments gone.
   const auto set_trajectory = [&](const std::vector<torch::Tensor>& values) {
     torch::NoGradGuard no_grad;
@@ -712,7 +740,7 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
     LandmarkFit fit;
     {
       ScopedTimer timer(result.timings, "divergence guard");
-      fit = fit_of_trajectory();
+      fit = fit_of_returned_track();
     }
     const double share = fit.measured > 0 ? static_cast<double>(fit.poor.size()) / fit.measured : 0.0;
     if (share <= o.refit_fraction) break;
@@ -786,15 +814,7 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
   // Every frame, in batch-sized chunks.
   torch::NoGradGuard no_grad;
   ScopedTimer timer(result.timings, "final evaluation");
-  const TrajectoryOutput residuals = [&] {
-    const TrajectoryOutput all = trajectory->forward(torch::arange(T, torch::kInt64));
-    const double sigma = o.output_smoothing_s * obs.fps;
-    TrajectoryOutput r;
-    r.pose_delta = gaussian_smooth_in_time(all.pose_delta, sigma, SequenceEdges::kOddReflect);
-    r.rotation_delta = gaussian_smooth_in_time(all.rotation_delta, sigma, SequenceEdges::kOddReflect);
-    r.translation_delta = gaussian_smooth_in_time(all.translation_delta, sigma, SequenceEdges::kOddReflect);
-    return r;
-  }();
+  const TrajectoryOutput residuals = returned_residuals();
   std::vector<torch::Tensor> pose, rotation, translation, body_v, joints, mesh, blazepose;
   for (int f = 0; f < T; f += o.batch) {
     const int64_t end = std::min(T, f + o.batch);

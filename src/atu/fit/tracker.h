@@ -216,13 +216,13 @@ struct TrackerOptions {
   // batch order, at most `restarts` times, and the best attempt goes on.
   double diverged_fraction = 0.25;
   int restarts = 2;
-  // At the end of the fit, more than refit_fraction of the frames poorly fit means the full fit
-  // went wrong after a sound warm-up (MakeHuman's walk at seed 1 left 7 of 150 frames poorly fit
-  // after its warm-up and its last 53 at the end, MPJPE 0.119 m; sound runs of the benchmark end
-  // with at most 7); the whole fit, warm-up included, then starts again from a fresh
-  // initialisation and batch order, at most `refits` times, and the fit with the fewest poorly
-  // fit frames is returned. Every fresh start k draws with seed + 1000 k, so that the starts of
-  // seed 0 are not those of seed 1.
+  // At the end of the fit, more than refit_fraction of the frames poorly fit (in the track as
+  // returned, after the output filter) means the full fit went wrong after a sound warm-up
+  // (MakeHuman's walk at seed 1 left 7 of 150 frames poorly fit after its warm-up and its last
+  // 53 at the end, MPJPE 0.119 m; sound runs of the benchmark end with at most 7); the whole
+  // fit, warm-up included, then starts again from a fresh initialisation and batch order, at
+  // most `refits` times, and the fit with the fewest poorly fit frames is returned. Every fresh
+  // start k draws with seed + 1000 k, so that the starts of seed 0 are not those of seed 1.
   double refit_fraction = 0.1;
   int refits = 1;
   // Stop when the mean loss of a window differs from the previous window's by less than 0.1%

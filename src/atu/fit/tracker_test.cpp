@@ -126,11 +126,16 @@ TrackerOptions quick_options() {
   return o;
 }
 
+// The tracker on a test sequence, without a pose prior.
+TrackingResult track_sequence(const Sequence& s, const TrackerOptions& o) {
+  return track(s.model, s.registration, s.binding, s.rest, s.model.data().faces, s.obs, nullptr, o);
+}
+
 TEST(Tracker, LowersJointErrorFromTheRegistrationAndKeepsFrameZero) {
   auto s = make_sequence();
   if (!s) GTEST_SKIP() << "assimp-testmodels not installed";
   const TrackerOptions o = quick_options();
-  const TrackingResult r = track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, s->obs, nullptr, o);
+  const TrackingResult r = track_sequence(*s, o);
   const torch::Tensor rest_joints = normalise(s->model.smpl_joints(s->model.rest(s->model.zero_betas(1))), s->norm).expand_as(s->gt_joints);
   const double before = mpjpe(rest_joints, s->gt_joints), after = mpjpe(r.body_joints, s->gt_joints);
   std::printf("MPJPE (normalised units): registration held %.4f, tracked %.4f after %d iterations\n", before, after, r.iterations);
@@ -151,9 +156,9 @@ TEST(Tracker, MetricLandmarksResolveDepthThatTwoDimensionsLeaveOpen) {
   auto s = make_sequence();
   if (!s) GTEST_SKIP() << "assimp-testmodels not installed";
   TrackerOptions o = quick_options();
-  const TrackingResult plain = track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, s->obs, nullptr, o);
+  const TrackingResult plain = track_sequence(*s, o);
   o.world_weight = 1.0;
-  const TrackingResult metric = track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, s->obs, nullptr, o);
+  const TrackingResult metric = track_sequence(*s, o);
   const double without = mpjpe(plain.body_joints, s->gt_joints), with = mpjpe(metric.body_joints, s->gt_joints);
   std::printf("MPJPE (normalised units): 2D landmarks and silhouettes %.4f, with metric 3D landmarks %.4f\n", without, with);
   EXPECT_LT(with, 0.8 * without);
@@ -163,7 +168,7 @@ TEST(Tracker, MetricLandmarksResolveDepthThatTwoDimensionsLeaveOpen) {
   // With the torso's angles from the same landmarks (their pull: world_angle_targets_test and
   // tracking_losses_test): logged and timed, and no worse here, where the torso does not turn.
   o.world_twist_weight = o.world_heading_weight = 1.0;
-  const TrackingResult angles = track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, s->obs, nullptr, o);
+  const TrackingResult angles = track_sequence(*s, o);
   const double with_angles = mpjpe(angles.body_joints, s->gt_joints);
   std::printf("MPJPE (normalised units): with the torso's twist and hip heading too %.4f\n", with_angles);
   EXPECT_LT(with_angles, 0.8 * without);
@@ -185,9 +190,9 @@ TEST(Tracker, ShadingResolvesDepthThatTwoDimensionsLeaveOpen) {
   if (!s) GTEST_SKIP() << "assimp-testmodels not installed";
   TrackerOptions o = quick_options();
   o.shading_weight = 0.0;
-  const TrackingResult plain = track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, s->obs, nullptr, o);
+  const TrackingResult plain = track_sequence(*s, o);
   o.shading_weight = TrackerOptions{}.shading_weight;  // the default's, with its occlusion edges left out
-  const TrackingResult shaded = track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, s->obs, nullptr, o);
+  const TrackingResult shaded = track_sequence(*s, o);
   const double without = mpjpe(plain.body_joints, s->gt_joints), with = mpjpe(shaded.body_joints, s->gt_joints);
   std::printf("MPJPE (normalised units): landmarks and silhouettes %.4f, with shading %.4f\n", without, with);
   EXPECT_LT(with, 0.8 * without);
@@ -406,12 +411,12 @@ TEST(Tracker, ResumingAFitThatConvergedReturnsItWithoutIteratingFurther) {
   o.converge_window = 10;
   o.checkpoint_every = 10;
   o.checkpoint = atu::testing::fresh_temp_dir("tracker_converged_resume") / "a.pt";
-  const TrackingResult whole = track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, s->obs, nullptr, o);
+  const TrackingResult whole = track_sequence(*s, o);
   ASSERT_TRUE(whole.converged) << "the test needs a fit that converges before " << o.iterations << " iterations";
   ASSERT_LT(whole.iterations, o.iterations);
   // Resumed from the finished run's checkpoint (a run killed while writing its output).
   o.resume = true;
-  const TrackingResult resumed = track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, s->obs, nullptr, o);
+  const TrackingResult resumed = track_sequence(*s, o);
   EXPECT_EQ(resumed.resumed_at, whole.iterations);
   EXPECT_TRUE(resumed.converged);
   EXPECT_EQ(resumed.iterations, whole.iterations);
@@ -428,7 +433,7 @@ TEST(Tracker, LandmarkWarmupMovesTheBodyWithoutRenderingAndResumesAcrossItsEnd) 
   o.world_weight = 0.2;
   o.warmup_epochs = 60;  // 8 frames in batches of 8: 60 iterations
   o.iterations = 1;  // the last iteration renders; the warm-up alone must have moved the body
-  const TrackingResult warm = track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, s->obs, nullptr, o);
+  const TrackingResult warm = track_sequence(*s, o);
   const double before = mpjpe(rest_joints, s->gt_joints), after = mpjpe(warm.body_joints, s->gt_joints);
   std::printf("MPJPE (normalised units): registration held %.4f, after a 60-iteration landmark warm-up %.4f\n", before, after);
   EXPECT_LT(after, 0.8 * before);
@@ -477,7 +482,7 @@ TEST(Tracker, AWarmupThatGoesWrongStartsAgainAndTheOutputSaysWhichFramesArePoorl
   o.iterations = 5;
   o.restarts = 2;
   o.refits = 0;  // the whole fit's own guard: the next test
-  const TrackingResult r = track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, s->obs, nullptr, o);
+  const TrackingResult r = track_sequence(*s, o);
   EXPECT_EQ(r.restarts, 2);
   EXPECT_EQ(r.iterations, 20);
   EXPECT_EQ(r.warmup_fit.measured, 8);
@@ -491,7 +496,7 @@ TEST(Tracker, AWarmupThatGoesWrongStartsAgainAndTheOutputSaysWhichFramesArePoorl
   EXPECT_EQ(r.log.size(), 2u);  // the kept attempt's: iterations 10 and 20 (the earlier attempts' are gone)
   // Without restarts it only says so.
   o.restarts = 0;
-  EXPECT_EQ(track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, s->obs, nullptr, o).restarts, 0);
+  EXPECT_EQ(track_sequence(*s, o).restarts, 0);
   // Killed in the third attempt (15 + 15 + 7 steps; its checkpoint at 10 holds the attempt and
   // the best one so far) and resumed: as if never stopped.
   o.restarts = 2;
@@ -510,13 +515,13 @@ TEST(Tracker, AFullFitThatEndsPoorlyFitStartsAgainAndTheFirstWithTheFewestPoorFr
   o.iterations = 5;
   o.restarts = 0;
   o.refits = 0;
-  const TrackingResult first = track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, s->obs, nullptr, o);
+  const TrackingResult first = track_sequence(*s, o);
   EXPECT_EQ(first.refits, 0);  // without refits it only says so
   for (int t = 4; t < 8; ++t) {
     EXPECT_NE(std::find(first.landmark_fit.poor.begin(), first.landmark_fit.poor.end(), t), first.landmark_fit.poor.end()) << t;
   }
   o.refits = 2;
-  const TrackingResult r = track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, s->obs, nullptr, o);
+  const TrackingResult r = track_sequence(*s, o);
   EXPECT_EQ(r.refits, 2);
   EXPECT_EQ(r.restarts, 0);
   EXPECT_EQ(r.iterations, 20);
@@ -534,16 +539,36 @@ TEST(Tracker, AFullFitThatEndsPoorlyFitStartsAgainAndTheFirstWithTheFewestPoorFr
   expect_resume_ends_like_the_whole_run(*s, o, "tracker_refit_resume", 53, 10);
 }
 
+TEST(Tracker, TheGuardAfterTheFullFitJudgesTheTrackAsTheOutputFilterReturnsIt) {
+  auto s = make_sequence();
+  if (!s) GTEST_SKIP() << "assimp-testmodels not installed";
+  TrackerOptions o = quick_options();
+  o.warmup_epochs = 15;
+  o.iterations = 5;
+  o.restarts = 0;
+  o.refits = 1;
+  const TrackingResult sound = track_sequence(*s, o);
+  ASSERT_EQ(sound.refits, 0);
+  ASSERT_TRUE(sound.landmark_fit.poor.empty());
+  // A filter far wider than the clip moves the returned track off the landmarks the fit met:
+  // the guard sees that track, not the trajectory before the filter.
+  o.output_smoothing_s = 10.0;
+  const TrackingResult r = track_sequence(*s, o);
+  EXPECT_GT(r.landmark_fit.poor.size(), static_cast<size_t>(o.refit_fraction * r.landmark_fit.measured));
+  EXPECT_EQ(r.refits, 1);
+  EXPECT_TRUE(torch::isfinite(r.mesh_vertices).all().item<bool>());
+}
+
 TEST(Tracker, FramesWithoutAPersonDropTheirLandmarksWithoutNaN) {
   auto s = make_sequence();
   if (!s) GTEST_SKIP() << "assimp-testmodels not installed";
   TrackerOptions o = quick_options();
   o.iterations = 30;
   s->obs.landmarks.select(0, 3).select(1, 2).zero_();  // frame 3: nobody found
-  TrackingResult r = track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, s->obs, nullptr, o);
+  TrackingResult r = track_sequence(*s, o);
   EXPECT_TRUE(torch::isfinite(r.mesh_vertices).all().item<bool>());
   s->obs.landmarks.select(2, 2).zero_();  // no person anywhere: silhouettes only
-  r = track(s->model, s->registration, s->binding, s->rest, s->model.data().faces, s->obs, nullptr, o);
+  r = track_sequence(*s, o);
   EXPECT_TRUE(torch::isfinite(r.mesh_vertices).all().item<bool>());
 }
 
