@@ -167,6 +167,11 @@ void check_inputs(const body::BodyModel& model, const Binding& binding, const Ma
   }
 }
 
+// Frames [begin, end) of a whole clip's residuals (T rows each).
+TrajectoryOutput frames_of(const TrajectoryOutput& r, int64_t begin, int64_t end) {
+  return {r.pose_delta.slice(0, begin, end), r.rotation_delta.slice(0, begin, end), r.translation_delta.slice(0, begin, end)};
+}
+
 }  // namespace
 
 bool loss_window_converged(double previous_mean, double mean, double tolerance) {
@@ -365,12 +370,7 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
     std::vector<torch::Tensor> points;
     for (int f = 0; f < T; f += 64) {
       const int64_t end = std::min(T, f + 64);
-      points.push_back(deform
-                           .from_residuals(torch::arange(f, end, torch::kInt64),
-                                           {r.pose_delta.slice(0, f, end), r.rotation_delta.slice(0, f, end),
-                                            r.translation_delta.slice(0, f, end)},
-                                           false)
-                           .points.blazepose);
+      points.push_back(deform.from_residuals(torch::arange(f, end, torch::kInt64), frames_of(r, f, end), false).points.blazepose);
     }
     return landmark_fit_of(torch::cat(points));
   };
@@ -819,9 +819,7 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
   for (int f = 0; f < T; f += o.batch) {
     const int64_t end = std::min(T, f + o.batch);
     const torch::Tensor frames = torch::arange(f, end, torch::kInt64);
-    const Deformer::State s = deform.from_residuals(
-        frames, {residuals.pose_delta.slice(0, f, end), residuals.rotation_delta.slice(0, f, end),
-                 residuals.translation_delta.slice(0, f, end)});
+    const Deformer::State s = deform.from_residuals(frames, frames_of(residuals, f, end));
     pose.push_back(s.pose);
     rotation.push_back(s.rotation);
     translation.push_back(s.translation);
