@@ -15,6 +15,12 @@ TrajectoryOptions small_options(TrajectoryKind kind) {
   return o;
 }
 
+// Every parameter moved off its initial value, so the MLPs' last layers are no longer zero.
+void move_parameters(Trajectory& t) {
+  torch::NoGradGuard no_grad;
+  for (torch::Tensor& p : t->parameters()) p.add_(torch::randn_like(p) * 0.5);
+}
+
 TEST(Trajectory, EveryKindStartsAtTheRegistration) {
   for (TrajectoryKind kind : {TrajectoryKind::kMlp, TrajectoryKind::kPerFrame}) {
     Trajectory t(kFrames, kJoints, small_options(kind));
@@ -32,10 +38,7 @@ TEST(Trajectory, TheFirstFrameStaysTheRegistrationWhenTheParametersMove) {
   for (TrajectoryKind kind : {TrajectoryKind::kMlp, TrajectoryKind::kPerFrame}) {
     torch::manual_seed(3);
     Trajectory t(kFrames, kJoints, small_options(kind));
-    {
-      torch::NoGradGuard no_grad;
-      for (torch::Tensor& p : t->parameters()) p.add_(torch::randn_like(p) * 0.5);
-    }
+    move_parameters(t);
     const TrajectoryOutput out = t->forward(torch::tensor({0, 3, 9}, torch::kInt64));
     EXPECT_EQ(out.pose_delta[0].abs().max().item<float>(), 0.0f);
     EXPECT_EQ(out.rotation_delta[0].abs().max().item<float>(), 0.0f);
@@ -56,10 +59,7 @@ TEST(Trajectory, WithoutThePinTheFirstFrameMovesToo) {
     TrajectoryOptions o = small_options(kind);
     o.pin_first_frame = false;
     Trajectory t(kFrames, kJoints, o);
-    {
-      torch::NoGradGuard no_grad;
-      for (torch::Tensor& p : t->parameters()) p.add_(torch::randn_like(p) * 0.5);
-    }
+    move_parameters(t);
     const TrajectoryOutput out = t->forward(torch::tensor({0}, torch::kInt64));
     EXPECT_GT(out.pose_delta[0].abs().max().item<float>(), 0.0f);
   }
