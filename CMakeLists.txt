@@ -12,11 +12,17 @@ endif()
 option(ATU_BUILD_TESTS "Build the GoogleTest suites (run by ctest)" ON)
 option(ATU_BUILD_BENCHMARKS "Build the Google Benchmark targets" ON)
 
-# ccache makes re-builds after a clean clone cheap (CI, setup re-runs).
+# ccache makes re-builds after a clean clone cheap (CI, setup re-runs). Two settings make it
+# hit at all: base_dir turns this checkout's absolute paths (-I, sources, the -include of the
+# precompiled header) into relative ones, so a clone elsewhere computes the same keys; and
+# ccache caches nothing that uses a precompiled header unless told pch_defines,time_macros
+# (its manual, "Precompiled headers"): without them every torch translation unit was a miss.
 find_program(ATU_CCACHE ccache)
 if(ATU_CCACHE)
-  set(CMAKE_C_COMPILER_LAUNCHER ${ATU_CCACHE})
-  set(CMAKE_CXX_COMPILER_LAUNCHER ${ATU_CCACHE})
+  set(ATU_CCACHE_LAUNCHER ${CMAKE_COMMAND} -E env CCACHE_BASEDIR=${CMAKE_SOURCE_DIR}
+      CCACHE_SLOPPINESS=pch_defines,time_macros ${ATU_CCACHE})
+  set(CMAKE_C_COMPILER_LAUNCHER ${ATU_CCACHE_LAUNCHER})
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${ATU_CCACHE_LAUNCHER})
 endif()
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_SOURCE_DIR}/cmake)

@@ -4,6 +4,33 @@
 
 set(ATU_WARNINGS -Wall -Wextra -Wno-unused-parameter -Wno-missing-field-initializers)
 
+# <torch/torch.h> precompiled twice, not once per target: each copy is a minute of compile and
+# 545 MB, and sixteen of them were a sixth of a clean build. GCC refuses a header precompiled
+# with -fPIC in a -fPIE compile, so the static libraries reuse one (PIC) and the executables
+# the other (PIE). Both hosts take the flags and definitions most targets have (spdlog's, fmt's,
+# Eigen's include); -Winvalid-pch reports a target whose flags stop matching.
+file(CONFIGURE OUTPUT ${CMAKE_BINARY_DIR}/generated/torch_pch_host.cpp
+     CONTENT "// Compiled only to host the shared precompiled <torch/torch.h>.\n")
+foreach(kind library executable)
+  set(host atu_torch_pch_${kind})
+  add_library(${host} OBJECT ${CMAKE_BINARY_DIR}/generated/torch_pch_host.cpp)
+  target_link_libraries(${host} PRIVATE atu_torch Eigen3::Eigen fmt::fmt spdlog::spdlog)
+  target_compile_options(${host} PRIVATE ${ATU_WARNINGS})
+  target_precompile_headers(${host} PRIVATE <torch/torch.h>)
+endforeach()
+set_target_properties(atu_torch_pch_executable PROPERTIES POSITION_INDEPENDENT_CODE OFF)
+target_compile_options(atu_torch_pch_executable PRIVATE -fPIE)
+
+# atu_use_torch_pch(<target>): compile <target> with the shared <torch/torch.h> of its kind.
+function(atu_use_torch_pch target)
+  get_target_property(type ${target} TYPE)
+  if(type STREQUAL "EXECUTABLE")
+    target_precompile_headers(${target} REUSE_FROM atu_torch_pch_executable)
+  else()
+    target_precompile_headers(${target} REUSE_FROM atu_torch_pch_library)
+  endif()
+endfunction()
+
 # atu_layer(<layer> SOURCES ... DEPS ... [TORCH])
 #   Creates target atu_<layer>. TORCH links libtorch and precompiles <torch/torch.h> for the
 #   layer so its few torch translation units compile quickly.
@@ -16,7 +43,7 @@ function(atu_layer layer)
   target_compile_options(${target} PRIVATE ${ATU_WARNINGS})
   if(ARG_TORCH)
     target_link_libraries(${target} PUBLIC atu_torch)
-    target_precompile_headers(${target} PRIVATE <torch/torch.h>)
+    atu_use_torch_pch(${target})
   endif()
 endfunction()
 
@@ -31,7 +58,7 @@ function(atu_layer_tests layer)
   target_link_libraries(${target} PRIVATE atu_${layer} atu_testing ${ARG_DEPS} GTest::gtest GTest::gmock GTest::gtest_main)
   target_compile_options(${target} PRIVATE ${ATU_WARNINGS})
   if(ARG_TORCH)
-    target_precompile_headers(${target} PRIVATE <torch/torch.h>)
+    atu_use_torch_pch(${target})
   endif()
   gtest_discover_tests(${target} TEST_PREFIX "${layer}/" DISCOVERY_TIMEOUT 120
     PROPERTIES LABELS ${layer} ENVIRONMENT "ATU_TEST_TMPDIR=${CMAKE_BINARY_DIR}/test-tmp")

@@ -11,7 +11,7 @@ if(ATU_BUILD_TESTS)
   add_library(atu_body_testing STATIC test_models.cpp)
   target_link_libraries(atu_body_testing PUBLIC atu_body)
   target_compile_options(atu_body_testing PRIVATE ${ATU_WARNINGS})
-  target_precompile_headers(atu_body_testing PRIVATE <torch/torch.h>)
+  atu_use_torch_pch(atu_body_testing)
 endif()
 
 atu_layer_tests(body DEPS atu_body_testing SOURCES body_test_util.cpp body_model_test.cpp default_body_test.cpp makehuman_test.cpp pose_limits_test.cpp pose_prior_test.cpp retarget_test.cpp rotation_test.cpp smpl_npz_test.cpp TORCH)

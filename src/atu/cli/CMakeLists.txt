@@ -1,6 +1,6 @@
 add_executable(atu main.cpp animate_command.cpp body_command.cpp generate_command.cpp landmarks_command.cpp mesh_command.cpp motion_command.cpp prior_command.cpp register_command.cpp render_command.cpp track_command.cpp video_command.cpp)
 target_link_libraries(atu PRIVATE atu_pipeline atu_eval atu_fit atu_generate atu_body CLI11::CLI11)
-target_precompile_headers(atu PRIVATE <torch/torch.h>)
+atu_use_torch_pch(atu)
 target_compile_options(atu PRIVATE ${ATU_WARNINGS})
 set_target_properties(atu PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
