@@ -5,10 +5,11 @@
 set(ATU_WARNINGS -Wall -Wextra -Wno-unused-parameter -Wno-missing-field-initializers)
 
 # <torch/torch.h> precompiled twice, not once per target: each copy is a minute of compile and
-# 545 MB, and sixteen of them were a sixth of a clean build. GCC refuses a header precompiled
-# with -fPIC in a -fPIE compile, so the static libraries reuse one (PIC) and the executables
-# the other (PIE). Both hosts take the flags and definitions most targets have (spdlog's, fmt's,
-# Eigen's include); -Winvalid-pch reports a target whose flags stop matching.
+# 545 MB, and sixteen of them were near a quarter of a clean build's CPU time (986 of about
+# 4200 s). GCC refuses a header precompiled with -fPIC in a -fPIE compile, so the static
+# libraries reuse one (PIC) and the executables the other (PIE). Both hosts take the flags and
+# definitions most targets have (spdlog's, fmt's, Eigen's include); -Winvalid-pch reports a
+# target whose flags stop matching.
 file(CONFIGURE OUTPUT ${CMAKE_BINARY_DIR}/generated/torch_pch_host.cpp
      CONTENT "// Compiled only to host the shared precompiled <torch/torch.h>.\n")
 foreach(kind library executable)

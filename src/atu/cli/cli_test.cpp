@@ -32,9 +32,11 @@ struct CommandResult {
   std::string err;
 };
 
-CommandResult run_atu(const std::string& args, const fs::path& dir) {
+// environment: assignments put before the command ("NAME=value ..."), or "".
+CommandResult run_atu(const std::string& args, const fs::path& dir, const std::string& environment = "") {
   const fs::path out = dir / "stdout.txt", err = dir / "stderr.txt";
-  const std::string command = std::string(ATU_EXECUTABLE) + " " + args + " >" + out.string() + " 2>" + err.string();
+  const std::string command = environment + (environment.empty() ? "" : " ") + std::string(ATU_EXECUTABLE) + " " + args +
+                              " >" + out.string() + " 2>" + err.string();
   CommandResult r;
   const int raw = std::system(command.c_str());
   r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
@@ -67,6 +69,23 @@ std::string last_line(const std::string& text) {
   return at == std::string::npos ? t : t.substr(at + 1);
 }
 
+// OPENBLAS_CORETYPE, read by OpenBLAS as atu loads, pins the kernels a run reports (and sums
+// with): the way to reproduce another machine's BLAS (core/machine.h). Prescott's run on every
+// x86-64 CPU.
+TEST(Cli, VersionNamesTheBlasKernelsThatEnvironmentPins) {
+#if defined(__x86_64__)
+  const auto dir = testing::fresh_temp_dir("cli_machine");
+  const CommandResult plain = run_atu("--version", dir);
+  ASSERT_EQ(plain.status, 0);
+  if (plain.out.find("OpenBLAS kernels") == std::string::npos) GTEST_SKIP() << "the BLAS is not OpenBLAS: " << plain.out;
+  const CommandResult pinned = run_atu("--version", dir, "OPENBLAS_CORETYPE=Prescott");
+  ASSERT_EQ(pinned.status, 0);
+  EXPECT_NE(pinned.out.find("; OpenBLAS kernels Prescott\n"), std::string::npos) << pinned.out;
+#else
+  GTEST_SKIP() << "OpenBLAS's Prescott kernels are x86-64's";
+#endif
+}
+
 TEST(Cli, HelpAndVersion) {
   const auto dir = testing::fresh_temp_dir("cli_help");
   const CommandResult help = run_atu("--help", dir);
@@ -75,6 +94,7 @@ TEST(Cli, HelpAndVersion) {
   const CommandResult version = run_atu("--version", dir);
   EXPECT_EQ(version.status, 0);
   EXPECT_EQ(version.out.rfind("atu ", 0), 0u) << version.out;
+  EXPECT_NE(version.out.find("\nmachine: "), std::string::npos) << version.out;
   for (const char* sub : {"render", "mesh", "mesh info", "demo", "body", "body export", "body info", "body import-makehuman"}) {
     const CommandResult r = run_atu(std::string(sub) + " --help", dir);
     EXPECT_EQ(r.status, 0) << sub;

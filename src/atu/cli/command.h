@@ -3,6 +3,7 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <nlohmann/json_fwd.hpp>
 
 #include <functional>
 #include <memory>
@@ -65,5 +66,9 @@ void add_off_flag(CLI::App* sub, const std::string& name, bool& value, const std
 
 // Prints JSON to stdout, or writes it atomically when path is not empty.
 void emit_json(const std::string& text, const std::string& path);
+
+// The machine a result was computed on (core/machine.h) and the threads it used, for the records
+// of results that differ between machines: {"cpu", "blas", "blas_kernels", "threads"}.
+nlohmann::json machine_json();
 
 }  // namespace atu::cli

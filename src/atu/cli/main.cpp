@@ -3,12 +3,14 @@
 #include <ATen/Parallel.h>
 
 #include <cstdio>
+#include <nlohmann/json.hpp>
 
 #include "atu/cli/command.h"
 #include "atu/core/atomic_file.h"
 #include "atu/core/runtime.h"
 #include "atu/core/error.h"
 #include "atu/core/log.h"
+#include "atu/core/machine.h"
 #include "atu/core/parallel.h"
 #include "atu/core/version.h"
 
@@ -21,6 +23,11 @@ void emit_json(const std::string& text, const std::string& path) {
   } else {
     write_file_atomic(path, text + "\n", "json output");
   }
+}
+
+nlohmann::json machine_json() {
+  const MachineDescription machine = describe_machine();
+  return {{"cpu", machine.cpu}, {"blas", machine.blas}, {"blas_kernels", machine.blas_kernels}, {"threads", num_threads()}};
 }
 
 void add_switch(CLI::App* sub, const std::string& name, bool& value, const std::string& what) {
@@ -42,7 +49,9 @@ int main(int argc, char** argv) {
   CLI::App app{"atu: animate a static humanoid mesh from a text prompt.\n"
                "Every command prints --help; results go to files or stdout, logs to stderr.",
                "atu"};
-  app.set_version_flag("--version", std::string("atu ") + ATU_VERSION + " (" + ATU_GIT_REVISION + ")");
+  // The machine too: the same version computes other numbers on another CPU (core/machine.h).
+  app.set_version_flag("--version", std::string("atu ") + ATU_VERSION + " (" + ATU_GIT_REVISION + ")\nmachine: " +
+                                        to_string(describe_machine()));
   app.require_subcommand(1);
   int verbose = 0;
   bool quiet = false;

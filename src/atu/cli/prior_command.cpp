@@ -7,6 +7,7 @@
 #include "atu/cli/command.h"
 #include "atu/core/error.h"
 #include "atu/core/log.h"
+#include "atu/core/machine.h"
 #include "atu/core/parallel.h"
 #include "atu/eval/tracking_benchmark.h"
 #include "atu/io/bvh.h"
@@ -126,12 +127,14 @@ void add_prior_commands(CLI::App& app, Commands& commands) {
     p.metadata["steps"] = std::to_string(t->training.steps);
     // A threaded training sums in another order, so the same data and seed give another prior.
     p.metadata["threads"] = std::to_string(num_threads());
+    // So does another CPU's BLAS (core/machine.h).
+    p.metadata["machine"] = to_string(describe_machine());
     p.metadata["heldout_error_deg"] = fmt::format("{:.3f}", heldout.reconstruction_error_deg);
     body::save_pose_prior(t->output, p);
     spdlog::info("wrote {}", t->output);
     if (!t->json.empty()) {
       emit_json(nlohmann::json{{"model", model.name}, {"clips", clip_json}, {"seed", t->training.seed},
-                               {"steps", t->training.steps}, {"threads", num_threads()},
+                               {"steps", t->training.steps}, {"threads", num_threads()}, {"machine", machine_json()},
                                {"training", evaluation_json(train_eval)},
                                {"heldout", evaluation_json(heldout)}}
                     .dump(2),

@@ -8,6 +8,8 @@
 #include "atu/cli/command.h"
 #include "atu/core/error.h"
 #include "atu/core/log.h"
+#include "atu/core/machine.h"
+#include "atu/core/parallel.h"
 #include "atu/core/atomic_file.h"
 #include "atu/eval/tracking_benchmark.h"
 #include "atu/io/video_io.h"
@@ -197,12 +199,16 @@ void add_track_commands(CLI::App& app, Commands& commands) {
       b->bench.priors[model] = priors.back().get();
       if (eval::prior_serves(sequences, model)) prior_json[model.empty() ? "*" : model] = path;  // a model no sequence uses is left out (warned)
     }
+    // The numbers are this machine's: another CPU's BLAS kernels sum in another order (core/machine.h).
+    spdlog::info("bench tracking: machine {}; {} thread{}", to_string(describe_machine()), num_threads(),
+                 num_threads() == 1 ? "" : "s");
     vision::BlazePose pose;
     const eval::TrackingBenchmarkResult r = eval::run_tracking_benchmark(sequences, pose, b->bench);
     std::printf("%s", r.table().c_str());
     if (!b->json.empty()) {
       nlohmann::json j = r.to_json();
       j["priors"] = prior_json;  // which prior served which model ("*": every model without its own)
+      j["machine"] = machine_json();
       emit_json(j.dump(2), b->json);
     }
   }});
