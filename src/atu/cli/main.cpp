@@ -50,8 +50,10 @@ int main(int argc, char** argv) {
                "Every command prints --help; results go to files or stdout, logs to stderr.",
                "atu"};
   // The machine too: the same version computes other numbers on another CPU (core/machine.h).
-  app.set_version_flag("--version", std::string("atu ") + ATU_VERSION + " (" + ATU_GIT_REVISION + ")\nmachine: " +
-                                        to_string(describe_machine()));
+  // Read only when asked, not on every command's start.
+  app.set_version_flag("--version", [] {
+    return std::string("atu ") + ATU_VERSION + " (" + ATU_GIT_REVISION + ")\nmachine: " + to_string(describe_machine());
+  });
   app.require_subcommand(1);
   int verbose = 0;
   bool quiet = false;
