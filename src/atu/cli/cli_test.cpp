@@ -658,10 +658,20 @@ TEST(Cli, BenchTrackingRunsATinySequenceAndSavesItsTracks) {
       << late.err;
   const CommandResult late_cut = run_atu(late_bench + "--max-frames 4 --iterations 3 --width 96 --height 160", dir);
   EXPECT_EQ(late_cut.status, 0) << late_cut.err;
+  // A prior trained on another machine is said: the numbers then match no machine's own.
+  io::NpzArchive elsewhere = io::read_npz(prior);
+  ASSERT_TRUE(elsewhere.count("atu_meta_machine"));
+  elsewhere["atu_meta_machine"] = io::make_text("another CPU; OpenBLAS kernels Haswell");
+  io::write_npz(dir / "elsewhere.npz", elsewhere);
+  const CommandResult moved = run_atu(late_bench + "--prior " + (dir / "elsewhere.npz").string(), dir);
+  EXPECT_NE(moved.status, 0);  // the late start, after the priors are read
+  EXPECT_NE(moved.err.find("was trained on another machine (another CPU; OpenBLAS kernels Haswell)"), std::string::npos)
+      << moved.err;
   // A real model this set does not use (one flag set for several sequence files) is only said.
   const CommandResult r = run_atu(bench + "--prior default=" + prior + " --prior makehuman=" + prior + " --methods atu --methods no_shading --json " +
                                       (dir / "b.json").string() + " --save-tracks " + (dir / "tracks").string(), dir);
   ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(r.err.find("trained on another machine"), std::string::npos) << r.err;  // trained here
   const nlohmann::json j = nlohmann::json::parse(read_file(dir / "b.json", "test"));
   EXPECT_EQ(j["priors"]["default"], prior);
   EXPECT_FALSE(j["priors"].contains("makehuman"));

@@ -200,8 +200,15 @@ void add_track_commands(CLI::App& app, Commands& commands) {
       if (eval::prior_serves(sequences, model)) prior_json[model.empty() ? "*" : model] = path;  // a model no sequence uses is left out (warned)
     }
     // The numbers are this machine's: another CPU's BLAS kernels sum in another order (core/machine.h).
-    spdlog::info("bench tracking: machine {}; {} thread{}", to_string(describe_machine()), num_threads(),
-                 num_threads() == 1 ? "" : "s");
+    const std::string machine = to_string(describe_machine());
+    spdlog::info("bench tracking: machine {}; {} thread{}", machine, num_threads(), num_threads() == 1 ? "" : "s");
+    for (size_t k = 0; k < priors.size(); ++k) {
+      const auto trained_on = priors[k]->metadata.find("machine");
+      if (trained_on != priors[k]->metadata.end() && trained_on->second != machine) {
+        spdlog::warn("bench tracking: the prior {} was trained on another machine ({}); the numbers will match neither "
+                     "that machine's nor this one's with a prior trained here", b->priors[k], trained_on->second);
+      }
+    }
     vision::BlazePose pose;
     const eval::TrackingBenchmarkResult r = eval::run_tracking_benchmark(sequences, pose, b->bench);
     std::printf("%s", r.table().c_str());

@@ -345,11 +345,20 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
     const torch::Tensor px = render::project_vertices(points, {obs.camera}).pixels;
     return measure_landmark_fit(px, observed_landmarks, landmark_valid[0], obs.camera.height, o.poor_fit_threshold);
   };
-  const auto fit_of_trajectory = [&] {
+  // The landmark fit of every frame's body points, from the residuals `residuals_of(begin, end)`
+  // gives for frames [begin, end), keypoints only, in chunks.
+  const auto fit_of_residuals = [&](const auto& residuals_of) {
     torch::NoGradGuard no_grad;
     std::vector<torch::Tensor> points;
-    for (int f = 0; f < T; f += 64) points.push_back(deform(torch::arange(f, std::min(T, f + 64), torch::kInt64), false).points.blazepose);
+    for (int64_t f = 0; f < T; f += 64) {
+      const int64_t end = std::min<int64_t>(T, f + 64);
+      const TrajectoryOutput r = residuals_of(f, end);
+      points.push_back(deform.from_residuals(torch::arange(f, end, torch::kInt64), r, false).points.blazepose);
+    }
     return landmark_fit_of(torch::cat(points));
+  };
+  const auto fit_of_trajectory = [&] {
+    return fit_of_residuals([&](int64_t f, int64_t end) { return trajectory->forward(torch::arange(f, end, torch::kInt64)); });
   };
   // Every frame's residuals through the output filter: what the fit returns.
   const auto returned_residuals = [&] {
@@ -365,14 +374,8 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
   // The fit of the track the tracker would return now, filter included: a jittery trajectory
   // the filter moves off its landmarks is judged as returned (the guard after the full fit).
   const auto fit_of_returned_track = [&] {
-    torch::NoGradGuard no_grad;
     const TrajectoryOutput r = returned_residuals();
-    std::vector<torch::Tensor> points;
-    for (int f = 0; f < T; f += 64) {
-      const int64_t end = std::min(T, f + 64);
-      points.push_back(deform.from_residuals(torch::arange(f, end, torch::kInt64), frames_of(r, f, end), false).points.blazepose);
-    }
-    return landmark_fit_of(torch::cat(points));
+    return fit_of_residuals([&](int64_t f, int64_t end) { return frames_of(r, f, end); });
   };
   // The trajectory's parameters set to `values`, Adam's moments gone.
   const auto set_trajectory = [&](const std::vector<torch::Tensor>& values) {

@@ -3,4 +3,4 @@ atu_layer(pipeline
   DEPS atu_eval atu_fit atu_render atu_io nlohmann_json::nlohmann_json
   TORCH)
 
-atu_layer_tests(pipeline SOURCES animate_test.cpp input_mesh_test.cpp npz_tensor_test.cpp registration_stage_test.cpp tracking_stage_test.cpp view_test.cpp TORCH)
+atu_layer_tests(pipeline SOURCES animate_test.cpp input_mesh_test.cpp npz_tensor_test.cpp registration_stage_test.cpp tracking_stage_test.cpp stage_manifest_test.cpp view_test.cpp TORCH)

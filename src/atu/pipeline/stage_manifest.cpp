@@ -6,6 +6,7 @@
 #include "atu/core/atomic_file.h"
 #include "atu/core/error.h"
 #include "atu/core/log.h"
+#include "atu/core/version.h"
 
 namespace atu::pipeline {
 namespace {
@@ -21,7 +22,10 @@ std::string now_utc() {
 
 }  // namespace
 
-StageManifest::StageManifest(std::filesystem::path dir) : dir_(std::move(dir)) {
+StageManifest::StageManifest(std::filesystem::path dir)
+    : StageManifest(std::move(dir), std::string("atu ") + ATU_VERSION + " (" + ATU_GIT_REVISION + ")") {}
+
+StageManifest::StageManifest(std::filesystem::path dir, std::string build) : dir_(std::move(dir)), build_(std::move(build)) {
   json_ = {{"version", 1}, {"stages", nlohmann::json::object()}};
   const std::filesystem::path path = dir_ / "manifest.json";
   if (!std::filesystem::exists(path)) return;
@@ -44,12 +48,18 @@ bool StageManifest::is_done(const std::string& stage, const std::string& digest,
   for (const std::string& output : outputs) {
     if (!std::filesystem::exists(dir_ / output)) return false;
   }
+  const std::string written_by = stages[stage].value("atu", "an earlier atu");
+  if (written_by != build_) {
+    spdlog::warn("stage {}: kept as {} wrote it, though this is {} (--from {} runs it again)", stage, written_by, build_,
+                 stage);
+  }
   return true;
 }
 
 void StageManifest::mark_done(const std::string& stage, const std::string& digest,
                               const std::vector<std::string>& outputs, double seconds) {
-  json_["stages"][stage] = {{"digest", digest}, {"outputs", outputs}, {"seconds", seconds}, {"finished", now_utc()}};
+  json_["stages"][stage] = {
+      {"digest", digest}, {"outputs", outputs}, {"seconds", seconds}, {"finished", now_utc()}, {"atu", build_}};
   save();
 }
 
