@@ -35,13 +35,6 @@ set(ATU_SHARED_DATA_DIR "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH "Real da
 set(ATU_ASSIMP_MODELS_DIR "/usr/share/assimp/models" CACHE PATH "Debian assimp-testmodels folder")
 set(ATU_OPENCV_DATA_DIR "/usr/share/doc/opencv-doc/examples/data" CACHE PATH "Debian opencv-doc example data")
 
-execute_process(COMMAND git describe --always --dirty --abbrev=10
-  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} OUTPUT_VARIABLE ATU_GIT_REVISION
-  OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-if(NOT ATU_GIT_REVISION)
-  set(ATU_GIT_REVISION "unknown")
-endif()
-
 if(ATU_BUILD_TESTS)
   enable_testing()
   include(GoogleTest)
