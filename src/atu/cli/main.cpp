@@ -52,7 +52,7 @@ int main(int argc, char** argv) {
   // The machine too: the same version computes other numbers on another CPU (core/machine.h).
   // Read only when asked, not on every command's start.
   app.set_version_flag("--version", [] {
-    return std::string("atu ") + ATU_VERSION + " (" + ATU_GIT_REVISION + ")\nmachine: " + to_string(describe_machine());
+    return build_name() + "\nmachine: " + to_string(describe_machine());
   });
   app.require_subcommand(1);
   int verbose = 0;

@@ -71,8 +71,8 @@ using FeatureTerm = std::function<torch::Tensor(const torch::Tensor& frames, con
 struct TrackerOptions {
   TrajectoryOptions trajectory;
   // The paper: up to 4000. 1600 tracked every benchmark sequence better than 1200 (mean MPJPE
-  // 0.0579 -> 0.0547 m at seed 0), as 1200 had than 600; the time of a 5-s sequence grows by a
-  // third (the README, Runtime).
+  // 0.0579 -> 0.0547 m at seed 0), as 1200 had than 600; a 5-s sequence alone on 2 cores
+  // tracks in about 7 minutes (the README, Runtime).
   int iterations = 1600;
   // Before those iterations, a warm-up on the landmark terms alone (2D and 3D, with the
   // temporal, pose and limit terms; nothing rendered, so a step costs a small fraction of a full one;

@@ -23,7 +23,7 @@ std::string now_utc() {
 }  // namespace
 
 StageManifest::StageManifest(std::filesystem::path dir)
-    : StageManifest(std::move(dir), std::string("atu ") + ATU_VERSION + " (" + ATU_GIT_REVISION + ")") {}
+    : StageManifest(std::move(dir), build_name()) {}
 
 StageManifest::StageManifest(std::filesystem::path dir, std::string build) : dir_(std::move(dir)), build_(std::move(build)) {
   json_ = {{"version", 1}, {"stages", nlohmann::json::object()}};
