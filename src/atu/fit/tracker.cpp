@@ -377,6 +377,25 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
     const TrajectoryOutput r = returned_residuals();
     return fit_of_residuals([&](int64_t f, int64_t end) { return frames_of(r, f, end); });
   };
+  // Tail averaging: the running sum of the trajectory's parameters over the full fit's last
+  // average_tail of its iterations, and how many were summed (in the checkpoint).
+  const int average_from =
+      o.average_tail > 0 ? warmup + static_cast<int>(std::floor((1 - o.average_tail) * o.iterations)) : total_iterations;
+  std::vector<torch::Tensor> average_sum;
+  int average_count = 0;
+  const auto accumulate_average = [&] {
+    torch::NoGradGuard no_grad;
+    const std::vector<torch::Tensor> now = trajectory->parameters();
+    if (average_sum.empty()) {
+      for (const torch::Tensor& p : now) average_sum.push_back(torch::zeros_like(p, torch::kFloat64));
+    }
+    for (size_t k = 0; k < now.size(); ++k) average_sum[k].add_(now[k].to(torch::kFloat64));
+    ++average_count;
+  };
+  const auto clear_average = [&] {
+    average_sum.clear();
+    average_count = 0;
+  };
   // The trajectory's parameters set to `values`, Adam's moments gone.
   const auto set_trajectory = [&](const std::vector<torch::Tensor>& values) {
     torch::NoGradGuard no_grad;
@@ -388,6 +407,7 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
   const auto initialise_again = [&](uint64_t seed) {
     torch::manual_seed(seed);
     set_trajectory(Trajectory(T, J, o.trajectory)->parameters());
+    clear_average();
     torch::NoGradGuard no_grad;
     if (offsets.defined()) offsets.zero_();
   };
@@ -427,7 +447,7 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
       fail(ErrorCode::kBadValue, kStage, o.checkpoint.string(), "the checkpoint was written by another version of atu (its "
            "log has {} terms, this one {}): remove it or run without --resume", log.dim() == 2 ? log.size(1) - 2 : -1, kTermCount);
     }
-    if (meta.size(0) < 4 || meta.size(0) > 9 || meta[1].item<int64_t>() != T) {
+    if (meta.size(0) < 4 || meta.size(0) > 10 || meta[1].item<int64_t>() != T) {
       fail(ErrorCode::kBadValue, kStage, o.checkpoint.string(), "the checkpoint is for {} frames, the video has {}",
            meta.size(0) > 1 ? meta[1].item<int64_t>() : -1, T);
     }
@@ -454,6 +474,12 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
     if (meta.size(0) >= 8) kept.share = meta[7].item<double>();
     // A fit that had converged goes on to the guard, not to more iterations.
     if (meta.size(0) >= 9) result.converged = meta[8].item<double>() > 0;
+    if (meta.size(0) >= 10) average_count = static_cast<int>(meta[9].item<double>());
+    for (size_t k = 0; average_count > 0 && k < trajectory->parameters().size(); ++k) {
+      torch::Tensor p;
+      archive.read(fmt::format("average_parameter_{}", k), p);
+      average_sum.push_back(p);
+    }
     if (kept.share <= 1) {
       for (size_t k = 0; k < trajectory->parameters().size(); ++k) {
         torch::Tensor p;
@@ -481,8 +507,11 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
     adam.save(archive);
     archive.write("meta", torch::tensor({static_cast<double>(iteration), static_cast<double>(T), previous_window, window_sum,
                                          static_cast<double>(attempt), best_share, static_cast<double>(refits_done),
-                                         kept.share, result.converged ? 1.0 : 0.0},
+                                         kept.share, result.converged ? 1.0 : 0.0, static_cast<double>(average_count)},
                                         torch::kFloat64));
+    for (size_t k = 0; average_count > 0 && k < average_sum.size(); ++k) {
+      archive.write(fmt::format("average_parameter_{}", k), average_sum[k]);
+    }
     for (size_t k = 0; k < best_parameters.size(); ++k) archive.write(fmt::format("best_parameter_{}", k), best_parameters[k]);
     if (kept.share <= 1) {
       for (size_t k = 0; k < kept.parameters.size(); ++k) archive.write(fmt::format("kept_parameter_{}", k), kept.parameters[k]);
@@ -708,6 +737,7 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
       if (!std::isfinite(value)) fail(ErrorCode::kInternal, kStage, "", "the loss became {} at iteration {}", value, it);
       ++steps;
       const int done = it + 1;
+      if (done > average_from) accumulate_average();
       if (done % o.log_every == 0 || done == total_iterations) {
         TrackingLogEntry e;
         e.iteration = done;
@@ -739,6 +769,13 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
       if (o.checkpoint_every > 0 && done % o.checkpoint_every == 0) save_checkpoint(done);
     }
     if (result.interrupted) break;
+    // The fit's parameters become their tail average (again on a resumed finished run: the same).
+    if (average_count > 0) {
+      torch::NoGradGuard no_grad;
+      const std::vector<torch::Tensor> to = trajectory->parameters();
+      for (size_t k = 0; k < to.size(); ++k) to[k].copy_(average_sum[k] / average_count);
+      spdlog::debug("tracking: the trajectory is the average of its last {} iterations", average_count);
+    }
     // The divergence guard after the full fit.
     LandmarkFit fit;
     {

@@ -87,6 +87,11 @@ struct TrackerOptions {
   // Every learning rate follows a cosine from 1 to this fraction over `iterations` (1:
   // constant); with 0.1 the development set's MPJPE fell from 0.089 to 0.078 m (README, Tracking).
   double learning_rate_end = 0.1;
+  // The trajectory returned is the average of its parameters over the full fit's last fraction
+  // of iterations (Polyak-Ruppert tail averaging; 0: the last iterate). Each step fits 8 of the
+  // clip's frames, and the MLPs' shared weights move every frame with it, so the last iterate
+  // carries the last batches' pull; the average does not. Not in the paper.
+  double average_tail = 0.0;
   bool offsets = false;           // per-vertex offsets Delta_t with ARAP (the paper's; ARAP doubles a step's time)
   double joint_weight = 1.0;
   // BlazePose's metric 3D landmarks, a depth cue the 2D term lacks (not in the paper). Their

@@ -385,6 +385,26 @@ TEST(Tracker, ResumedRunEndsLikeAnUninterruptedOne) {
   expect_resume_ends_like_the_whole_run(*s, o, "tracker_resume", 25, 20);  // killed at 25: the last checkpoint is at 20
 }
 
+TEST(Tracker, TailAveragingReturnsTheMeanOfTheLastIteratesAndResumesInsideItsWindow) {
+  auto s = make_sequence();
+  if (!s) GTEST_SKIP() << "assimp-testmodels not installed";
+  TrackerOptions o = quick_options();
+  o.iterations = 40;
+  o.checkpoint_every = 10;
+  const TrackingResult last = track_sequence(*s, o);
+  // A window of one iteration is the last iterate itself.
+  o.average_tail = 0.025;
+  EXPECT_TRUE(torch::equal(track_sequence(*s, o).mesh_vertices, last.mesh_vertices));
+  // Averaged over the last half: another track, still finite, frame 0 still the registration.
+  o.average_tail = 0.5;
+  const TrackingResult averaged = track_sequence(*s, o);
+  EXPECT_GT((averaged.body_joints - last.body_joints).abs().max().item<double>(), 1e-5);
+  EXPECT_LT((averaged.body_joints[0] - last.body_joints[0]).abs().max().item<double>(), 1e-6);
+  EXPECT_TRUE(torch::isfinite(averaged.mesh_vertices).all().item<bool>());
+  // The running sum goes through the checkpoint: killed at 25 (the window opened at 20).
+  expect_resume_ends_like_the_whole_run(*s, o, "tracker_average_resume", 25, 20);
+}
+
 TEST(Tracker, AWindowHasConvergedWhenItsMeanLossMovedLessThanTheToleranceEitherWay) {
   EXPECT_TRUE(loss_window_converged(1.0, 0.9995));   // improved by 0.05%
   EXPECT_TRUE(loss_window_converged(1.0, 1.0005));   // rose by 0.05%: noise on a plateau

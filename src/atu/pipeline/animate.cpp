@@ -54,7 +54,8 @@ std::string tracker_settings(const TrackingStageOptions& t) {
                      o.refit_fraction, o.refits, o.world_leg_depth, o.still_feet_weight,
                      o.foot_contacts.still_speed, o.foot_contacts.height_zone, o.world_leg_dead_zone,
                      o.shading_leg_weight, o.landmark_bias_follows_limbs, o.world_spine_keep, o.world_arm_dead_zone,
-                     o.shading.occlusion_margin, o.shading.occlusion_step);
+                     o.shading.occlusion_margin, o.shading.occlusion_step) +
+         (o.average_tail > 0 ? fmt::format(" average {:g}", o.average_tail) : std::string());
 }
 
 fs::path clip_path(const AnimateOptions& o, double* start_s, std::string* reason) {
