@@ -32,6 +32,8 @@ void add_tracker_options(CLI::App* sub, fit::TrackerOptions& t) {
   sub->add_option("--per-frame-lr", t.per_frame_learning_rate, "Learning rate of per-frame parameters and offsets")->capture_default_str();
   sub->add_option("--lr-end", t.learning_rate_end, "Learning rates fall along a cosine to this fraction at the last iteration (1: constant)")->check(CLI::Range(0.0, 1.0))->capture_default_str();
   sub->add_option("--average-tail", t.average_tail, "Return the trajectory's parameters averaged over this last fraction of the full fit's iterations (0: the last iterate)")->check(CLI::Range(0.0, 1.0))->capture_default_str();
+  sub->add_option("--mlp-hidden", t.trajectory.hidden, "Hidden units of each trajectory MLP layer (the paper: 128)")->check(CLI::Range(8, 2048))->capture_default_str();
+  sub->add_option("--mlp-layers", t.trajectory.layers, "Linear layers per trajectory MLP (the paper: 4)")->check(CLI::Range(2, 16))->capture_default_str();
   sub->add_option("--gm-sigma", t.gm_sigma, "Geman-McClure scale of the landmark term, image heights")->capture_default_str();
   sub->add_option("--joint-weight", t.joint_weight, "Weight of the landmark term")->capture_default_str();
   sub->add_option("--world-weight", t.world_weight, "Weight of the 3D term on BlazePose's metric landmarks (0: off, as in the paper)")->capture_default_str();

@@ -439,7 +439,32 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
   if (o.resume && !o.checkpoint.empty() && std::filesystem::exists(o.checkpoint)) {
     torch::serialize::InputArchive archive;
     archive.load_from(o.checkpoint.string());
-    trajectory->load(archive);
+    // libtorch's load replaces a parameter by the archive's whatever its shape, and fails with
+    // its own message on a missing one: a checkpoint of other trajectory settings (the MLPs'
+    // width or depth, per-frame parameters) is refused here by name instead.
+    std::vector<std::vector<int64_t>> shapes;
+    for (const torch::Tensor& p : trajectory->parameters()) shapes.push_back(p.sizes().vec());
+    const auto other_trajectory = [&](const std::string& why) {
+      fail(ErrorCode::kBadValue, kStage, o.checkpoint.string(), "the checkpoint holds another trajectory than these settings "
+           "make ({}; the MLPs' --mlp-hidden {} and --mlp-layers {}, or per-frame parameters): remove it or run without --resume",
+           why, o.trajectory.hidden, o.trajectory.layers);
+    };
+    try {
+      trajectory->load(archive);
+    } catch (const c10::Error& e) {
+      other_trajectory(std::string(e.what_without_backtrace()).substr(0, 120));
+    }
+    const std::vector<torch::Tensor> loaded = trajectory->parameters();
+    for (size_t k = 0; k < loaded.size(); ++k) {
+      if (loaded[k].sizes().vec() != shapes[k]) {
+        const auto text = [](const std::vector<int64_t>& v) {
+          std::string t;
+          for (const int64_t n : v) t += (t.empty() ? "" : "x") + std::to_string(n);
+          return t;
+        };
+        other_trajectory(fmt::format("parameter {} is {} there, {} here", k, text(loaded[k].sizes().vec()), text(shapes[k])));
+      }
+    }
     torch::Tensor meta, log;
     archive.read("meta", meta);
     archive.read("log", log);

@@ -405,6 +405,41 @@ TEST(Tracker, TailAveragingReturnsTheMeanOfTheLastIteratesAndResumesInsideItsWin
   expect_resume_ends_like_the_whole_run(*s, o, "tracker_average_resume", 25, 20);
 }
 
+TEST(Tracker, ACheckpointOfAnotherTrajectoryIsRefusedByName) {
+  auto s = make_sequence();
+  if (!s) GTEST_SKIP() << "assimp-testmodels not installed";
+  TrackerOptions o = quick_options();
+  o.iterations = 10;
+  o.checkpoint_every = 2;
+  o.stop_after = 3;
+  o.trajectory.hidden = 32;
+  o.checkpoint = atu::testing::fresh_temp_dir("tracker_other_trajectory") / "a.pt";
+  ASSERT_TRUE(track_sequence(*s, o).interrupted);
+  o.resume = true;
+  const auto expect_refused = [&](const TrackerOptions& other) {
+    try {
+      track_sequence(*s, other);
+      ADD_FAILURE() << "resumed a checkpoint of another trajectory";
+    } catch (const Error& e) {
+      std::printf("refused: %s\n", e.what());
+      EXPECT_EQ(e.path(), o.checkpoint.string());
+      EXPECT_NE(std::string(e.what()).find("another trajectory"), std::string::npos) << e.what();
+    }
+  };
+  TrackerOptions narrower = o;
+  narrower.trajectory.hidden = 16;  // the same names, other shapes
+  expect_refused(narrower);
+  TrackerOptions deeper = o;
+  deeper.trajectory.layers = 5;  // a layer's parameters missing
+  expect_refused(deeper);
+  TrackerOptions per_frame = o;
+  per_frame.trajectory.kind = TrajectoryKind::kPerFrame;
+  expect_refused(per_frame);
+  // The same settings resume.
+  o.stop_after = -1;
+  EXPECT_EQ(track_sequence(*s, o).resumed_at, 2);
+}
+
 TEST(Tracker, AWindowHasConvergedWhenItsMeanLossMovedLessThanTheToleranceEitherWay) {
   EXPECT_TRUE(loss_window_converged(1.0, 0.9995));   // improved by 0.05%
   EXPECT_TRUE(loss_window_converged(1.0, 1.0005));   // rose by 0.05%: noise on a plateau
