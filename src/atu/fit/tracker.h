@@ -90,7 +90,9 @@ struct TrackerOptions {
   // The trajectory returned is the average of its parameters over the full fit's last fraction
   // of iterations (Polyak-Ruppert tail averaging; 0: the last iterate). Each step fits 8 of the
   // clip's frames, and the MLPs' shared weights move every frame with it, so the last iterate
-  // carries the last batches' pull; the average does not. Not in the paper.
+  // carries the last batches' pull; the average does not. Not in the paper; off, since 0.25 took
+  // the walk's and the jump's MPJPE 0.5 mm up (docs/tracking-history.md): the fit still improves
+  // over that quarter, so the mean carries older, worse iterates.
   double average_tail = 0.0;
   bool offsets = false;           // per-vertex offsets Delta_t with ARAP (the paper's; ARAP doubles a step's time)
   double joint_weight = 1.0;

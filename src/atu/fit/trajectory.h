@@ -16,7 +16,7 @@ enum class TrajectoryKind { kMlp, kPerFrame };
 struct TrajectoryOptions {
   TrajectoryKind kind = TrajectoryKind::kMlp;
   int encoding = 64;  // sin and cos of encoding/2 frequencies, log-spaced up to Nyquist
-  int hidden = 128;
+  int hidden = 128;   // the paper's; 256 tracked the walk, jump and boxing 1.1 mm worse (docs/tracking-history.md)
   int layers = 4;     // linear layers per MLP
   // Frame 0 stays the registration throughout (the MLPs predict f(t) - f(0); the per-frame
   // table has no row for it): the video's first frame is the conditioning render, which the
