@@ -457,12 +457,8 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
     const std::vector<torch::Tensor> loaded = trajectory->parameters();
     for (size_t k = 0; k < loaded.size(); ++k) {
       if (loaded[k].sizes().vec() != shapes[k]) {
-        const auto text = [](const std::vector<int64_t>& v) {
-          std::string t;
-          for (const int64_t n : v) t += (t.empty() ? "" : "x") + std::to_string(n);
-          return t;
-        };
-        other_trajectory(fmt::format("parameter {} is {} there, {} here", k, text(loaded[k].sizes().vec()), text(shapes[k])));
+        other_trajectory(fmt::format("parameter {} is {} there, {} here", k, c10::str(loaded[k].sizes()),
+                                     c10::str(c10::IntArrayRef(shapes[k]))));
       }
     }
     torch::Tensor meta, log;
@@ -796,9 +792,9 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
     if (result.interrupted) break;
     // The fit's parameters become their tail average (again on a resumed finished run: the same).
     if (average_count > 0) {
-      torch::NoGradGuard no_grad;
-      const std::vector<torch::Tensor> to = trajectory->parameters();
-      for (size_t k = 0; k < to.size(); ++k) to[k].copy_(average_sum[k] / average_count);
+      std::vector<torch::Tensor> average;
+      for (const torch::Tensor& sum : average_sum) average.push_back(sum / average_count);
+      set_trajectory(average);
       spdlog::debug("tracking: the trajectory is the average of its last {} iterations", average_count);
     }
     // The divergence guard after the full fit.
