@@ -26,6 +26,9 @@ void add_pipeline_options(CLI::App* sub, pipeline::AnimateOptions& o, std::strin
   sub->add_option("--work-height", o.tracking.height, "Tracking height")->capture_default_str();
   sub->add_option("--landmark-model", o.tracking.landmark_model, "BlazePose lite, full or heavy on the video")
       ->capture_default_str();
+  add_switch(sub, "landmark-mirror", o.tracking.landmark_mirror,
+             "Average BlazePose's reading of each video frame with its reading of the frame mirrored (twice the landmark "
+             "model's time)");
   sub->add_option("--views", o.registration.views.views, "Renders of the mesh for registration's landmarks")
       ->check(CLI::Range(4, 64))->capture_default_str();
   sub->add_option("--motion", o.motion, "mocap backend: a built-in clip (walk, jump, boxing) or a .bvh; default: by the prompt's words");

@@ -115,6 +115,8 @@ TEST(Cli, OnOffSwitchesNameTheirDefaultAndRefuseBothAtOnce) {
     EXPECT_NE(r.out.find("--no-world-leg-depth"), std::string::npos) << sub;
     EXPECT_NE(r.out.find("heading (on by default)"), std::string::npos) << sub << ": --world-leg-depth is on";
     EXPECT_NE(r.out.find("ARAP (off by default)"), std::string::npos) << sub << ": --offsets is off";
+    EXPECT_NE(r.out.find("mirrored (twice the landmark model's time) (off by default)"), std::string::npos)
+        << sub << ": --landmark-mirror is off";
   }
   const CommandResult both = run_atu("bench tracking --offsets --no-offsets --print-sequences", dir);
   EXPECT_NE(both.status, 0);

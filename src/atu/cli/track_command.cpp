@@ -115,6 +115,8 @@ void add_track_commands(CLI::App& app, Commands& commands) {
   sub->add_option("--height", o->stage.height, "Working height")->capture_default_str();
   sub->add_option("--max-frames", o->max_frames, "Track only the first frames");
   sub->add_option("--landmark-model", o->stage.landmark_model, "BlazePose lite, full or heavy on the video")->capture_default_str();
+  add_switch(sub, "landmark-mirror", o->stage.landmark_mirror,
+             "Average BlazePose's reading of each frame with its reading of the frame mirrored (twice the landmark model's time)");
   add_off_flag(sub, "frames", o->frames, "Do not write frames/*.ply");
   sub->add_flag("--resume", o->stage.tracker.resume, "Continue from <output>/checkpoint.pt when it exists");
   sub->add_option("--checkpoint-every", o->stage.tracker.checkpoint_every, "Iterations between checkpoints")->capture_default_str();
@@ -134,6 +136,7 @@ void add_track_commands(CLI::App& app, Commands& commands) {
     spdlog::info("video: {} frames at {} fps, {}x{}", video.frames.size(), video.fps, video.frames[0].width, video.frames[0].height);
     vision::BlazePoseOptions pose_options;
     pose_options.model = o->stage.landmark_model;
+    pose_options.mirror_average = o->stage.landmark_mirror;
     vision::BlazePose pose(pose_options);
     fs::create_directories(o->output);
     o->stage.tracker.checkpoint = fs::path(o->output) / "checkpoint.pt";

@@ -55,7 +55,8 @@ std::string tracker_settings(const TrackingStageOptions& t) {
                      o.foot_contacts.still_speed, o.foot_contacts.height_zone, o.world_leg_dead_zone,
                      o.shading_leg_weight, o.landmark_bias_follows_limbs, o.world_spine_keep, o.world_arm_dead_zone,
                      o.shading.occlusion_margin, o.shading.occlusion_step) +
-         (o.average_tail > 0 ? fmt::format(" average {:g}", o.average_tail) : std::string());
+         (o.average_tail > 0 ? fmt::format(" average {:g}", o.average_tail) : std::string()) +
+         (t.landmark_mirror ? " mirror" : "");
 }
 
 fs::path clip_path(const AnimateOptions& o, double* start_s, std::string* reason) {
@@ -177,9 +178,12 @@ AnimateResult animate(const AnimateOptions& o) {
     return *pose;
   };
   auto video_blazepose = [&]() -> vision::BlazePose& {
-    if (o.tracking.landmark_model == vision::BlazePoseOptions{}.model) return blazepose();  // the same model: one instance
+    if (o.tracking.landmark_model == vision::BlazePoseOptions{}.model && !o.tracking.landmark_mirror) {
+      return blazepose();  // the same model read the same way: one instance
+    }
     vision::BlazePoseOptions options;
     options.model = o.tracking.landmark_model;
+    options.mirror_average = o.tracking.landmark_mirror;
     if (!video_pose) video_pose = std::make_unique<vision::BlazePose>(options);
     return *video_pose;
   };

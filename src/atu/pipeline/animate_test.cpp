@@ -122,6 +122,15 @@ TEST(Animate, MocapRunWritesEveryOutputAndTheExportsPlayBackTheTrackedMeshes) {
   const AnimateResult from = animate(o);
   EXPECT_EQ(status_of(from, "tracking"), "skipped");
   EXPECT_EQ(status_of(from, "export"), "ran");
+  // BlazePose's mirrored reading changes the landmarks: tracking and export run again, the video not.
+  o.from.clear();
+  o.tracking.landmark_mirror = true;
+  const AnimateResult mirrored = animate(o);
+  EXPECT_EQ(status_of(mirrored, "video"), "skipped");
+  EXPECT_EQ(status_of(mirrored, "tracking"), "ran");
+  EXPECT_EQ(status_of(mirrored, "export"), "ran");
+  ASSERT_TRUE(mirrored.errors.has_value());
+  EXPECT_TRUE(std::isfinite(mirrored.errors->mpjpe));
   o.from = "nonsense";
   EXPECT_THROW(animate(o), Error);
 }

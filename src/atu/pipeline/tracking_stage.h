@@ -33,6 +33,10 @@ struct TrackingStageOptions {
   // BlazePose on the video; use heavy with the 3D term (its metric landmarks are better: atu
   // bench tracking, seed 0, MPJPE 0.112 m against full's 0.122 m with the term on).
   std::string landmark_model = "full";
+  // BlazePose's mirrored second reading of each frame averaged in (BlazePoseOptions::mirror_average),
+  // at twice its time. Off: its landmarks are nearer the truth, yet the benchmark's tracks got worse
+  // (seed 0, MPJPE 0.0586 m against 0.0562; docs/tracking-history.md).
+  bool landmark_mirror = false;
   int width = 384, height = 640;      // working size (the paper's)
   std::optional<render::Camera> camera;  // a user's camera (scaled to the working size); default: the conditioning view
   double min_first_frame_iou = 0.7;   // below: warn that the video may not show this mesh
