@@ -70,10 +70,10 @@ using FeatureTerm = std::function<torch::Tensor(const torch::Tensor& frames, con
 
 struct TrackerOptions {
   TrajectoryOptions trajectory;
-  // The paper: up to 4000. 1600 tracked every benchmark sequence better than 1200 (mean MPJPE
-  // 0.0579 -> 0.0547 m at seed 0), as 1200 had than 600; a 5-s sequence alone on 2 cores
-  // tracks in about 7 minutes (the README, Runtime).
-  int iterations = 1600;
+  // The paper: up to 4000. 2400 tracked the benchmark better than 1600 (mean MPJPE 0.0519 ->
+  // 0.0499 m at seed 0 on the third machine; four sequences better, one level, one 0.4 mm worse),
+  // as 1600 had than 1200 and 1200 than 600; the README's Runtime says what a 5-s sequence costs.
+  int iterations = 2400;
   // Before those iterations, a warm-up on the landmark terms alone (2D and 3D, with the
   // temporal, pose and limit terms; nothing rendered, so a step costs a small fraction of a full one;
   // not in the paper). Its length is in visits per frame (ceil(epochs * frames / batch)
