@@ -71,7 +71,7 @@ using FeatureTerm = std::function<torch::Tensor(const torch::Tensor& frames, con
 struct TrackerOptions {
   TrajectoryOptions trajectory;
   // The paper: up to 4000. 2400 tracked the benchmark better than 1600 (mean MPJPE 0.0519 ->
-  // 0.0499 m at seed 0 on the third machine; four sequences better, one level, one 0.4 mm worse),
+  // 0.0499 m at seed 0 on the third machine; four sequences better, one level, one 0.5 mm worse),
   // as 1600 had than 1200 and 1200 than 600; the README's Runtime says what a 5-s sequence costs.
   int iterations = 2400;
   // Before those iterations, a warm-up on the landmark terms alone (2D and 3D, with the
