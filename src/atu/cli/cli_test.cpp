@@ -677,6 +677,9 @@ TEST(Cli, BenchTrackingRunsATinySequenceAndSavesItsTracks) {
   const nlohmann::json j = nlohmann::json::parse(read_file(dir / "b.json", "test"));
   EXPECT_EQ(j["priors"]["default"], prior);
   EXPECT_FALSE(j["priors"].contains("makehuman"));
+  // The iteration counts: the per-frame methods' own, whatever --iterations says.
+  EXPECT_EQ(j["iterations"]["atu"], 3);
+  EXPECT_EQ(j["iterations"]["per_frame"], 12800);
   EXPECT_NE(r.err.find("the prior given for model 'makehuman' is not used"), std::string::npos) << r.err;
   // That prior trained on the sequence's 5 s (frames 30..179 of the clip's first 80%): said.
   EXPECT_EQ(j["sequences"][0]["prior_frames_seen"], 150);

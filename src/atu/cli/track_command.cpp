@@ -179,6 +179,11 @@ void add_track_commands(CLI::App& app, Commands& commands) {
              "Average BlazePose's reading of each video frame with its reading of the frame mirrored (twice the landmark "
              "model's time)");
   add_tracker_options(tr, b->bench.tracker);
+  tr->add_option("--per-frame-iterations", b->bench.per_frame_iterations,
+                 "Full-fit iterations of per_frame, per_frame_smoothed and opt_parameters, whose frames' own parameters "
+                 "move only in the steps whose batch holds them (0: --iterations)")
+      ->check(CLI::Range(0, 100000))
+      ->capture_default_str();
   add_observation_options(tr, b->bench.observations);
   commands.push_back({tr, [b] {
     if (b->print_sequences) {
@@ -222,6 +227,8 @@ void add_track_commands(CLI::App& app, Commands& commands) {
       nlohmann::json j = r.to_json();
       j["priors"] = prior_json;  // which prior served which model ("*": every model without its own)
       j["machine"] = machine_json();
+      j["iterations"] = {{"atu", b->bench.tracker.iterations},
+                         {"per_frame", b->bench.per_frame_iterations > 0 ? b->bench.per_frame_iterations : b->bench.tracker.iterations}};
       emit_json(j.dump(2), b->json);
     }
   }});

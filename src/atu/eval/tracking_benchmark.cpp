@@ -115,9 +115,12 @@ std::vector<TrackingSequence> parse_tracking_sequences(const std::string& text, 
   return out;
 }
 
-fit::TrackerOptions method_options(const std::string& method, const fit::TrackerOptions& atu) {
+fit::TrackerOptions method_options(const std::string& method, const fit::TrackerOptions& atu, int per_frame_iterations) {
   fit::TrackerOptions o = atu;
   if (method == "atu") return o;
+  if (per_frame_iterations > 0 && (method == "per_frame" || method == "per_frame_smoothed" || method == "opt_parameters")) {
+    o.iterations = per_frame_iterations;
+  }
   if (method == "per_frame" || method == "per_frame_smoothed") {
     o.trajectory.kind = fit::TrajectoryKind::kPerFrame;
     o.temporal_weight = 0;
@@ -340,7 +343,7 @@ TrackingBenchmarkResult run_tracking_benchmark(const std::vector<TrackingSequenc
     return seq.model == "makehuman" ? "makehuman:" + (options.shared_dir / "makehuman").string() : seq.model;
   };
   // Every method, model and clip up front, so a bad definition fails before hours of tracking.
-  for (const std::string& method : options.methods) method_options(method, options.tracker);
+  for (const std::string& method : options.methods) method_options(method, options.tracker, options.per_frame_iterations);
   for (const TrackingSequence& seq : sequences) {
     auto& slot = models[spec_of(seq)];
     if (!slot) slot = std::make_unique<body::BodyModel>(body::load_body_model(spec_of(seq)));
@@ -464,7 +467,7 @@ TrackingBenchmarkResult run_tracking_benchmark(const std::vector<TrackingSequenc
       spdlog::info("bench tracking: {} / {}", seq.name, method);
       Stopwatch w;
       fit::TrackingResult r = fit::track(model, registration, binding, input, faces, obs, prior,
-                                         method_options(method, options.tracker));
+                                         method_options(method, options.tracker, options.per_frame_iterations));
       seconds[method] = w.seconds();
       return done.emplace(method, std::move(r)).first->second;
     };

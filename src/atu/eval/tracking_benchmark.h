@@ -59,6 +59,16 @@ struct TrackingBenchmarkOptions {
   int width = 384, height = 640;  // video and working size
   int max_frames = -1;            // testing: cut every sequence
   fit::TrackerOptions tracker;    // for "atu"; the others change it as their names say
+  // Full-fit iterations of the methods with per-frame parameters (per_frame, per_frame_smoothed,
+  // opt_parameters); 0: the tracker's. A frame's own parameters move only in the steps whose
+  // batch holds it (iterations * batch / frames of them: 128 of 2400 on a 150-frame clip), while
+  // the MLPs' shared weights move every frame at every step, so at the tracker's count those fits
+  // stop far from converged. SMPLify-X, the paper's baseline, fits each frame to convergence. On
+  // the walk the smoothed baseline's MPJPE fell from 0.0574 m at 2400 to 0.0471 at 6400, where
+  // its fit stopped as converged; the jump's fell from 0.0601 to 0.0473 at 6400 and 0.0414 at
+  // 12800, where it stopped as converged after 12475 of its 14675 (README, Accuracy on the
+  // benchmark). The convergence rule ends a fit from its schedule's second half on.
+  int per_frame_iterations = 12800;
   fit::ObservationOptions observations;  // landmarks and silhouettes of the videos
   std::string landmark_model = "full";  // BlazePose on the videos (as atu animate); registration uses the one passed
   bool landmark_mirror = false;         // BlazePose's mirrored second reading averaged in (BlazePoseOptions::mirror_average)
@@ -115,7 +125,8 @@ TrackingVideo make_tracking_video(const body::BodyModel& model, const TrackingSe
 TrackingBenchmarkResult run_tracking_benchmark(const std::vector<TrackingSequence>& sequences, vision::BlazePose& pose,
                                                const TrackingBenchmarkOptions& options);
 
-// Options of a named method derived from the full method's.
-fit::TrackerOptions method_options(const std::string& method, const fit::TrackerOptions& atu);
+// Options of a named method derived from the full method's; per_frame_iterations as
+// TrackingBenchmarkOptions has it.
+fit::TrackerOptions method_options(const std::string& method, const fit::TrackerOptions& atu, int per_frame_iterations = 0);
 
 }  // namespace atu::eval

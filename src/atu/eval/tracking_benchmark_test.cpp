@@ -75,6 +75,20 @@ TEST(TrackingBenchmark, TheStillFeetTermIsTemporalAndOnlyItsAblationAndTheFrameB
   }
 }
 
+// The methods with per-frame parameters take their own iteration count when one is given; the
+// MLP methods keep the tracker's.
+TEST(TrackingBenchmark, OnlyTheMethodsWithPerFrameParametersTakeThePerFrameIterations) {
+  fit::TrackerOptions atu;
+  atu.iterations = 2400;
+  for (const char* method : {"per_frame", "per_frame_smoothed", "opt_parameters"}) {
+    EXPECT_EQ(method_options(method, atu, 6400).iterations, 6400) << method;
+    EXPECT_EQ(method_options(method, atu, 0).iterations, 2400) << method;
+  }
+  for (const char* method : {"atu", "no_temporal", "no_bending", "no_warmup"}) {
+    EXPECT_EQ(method_options(method, atu, 6400).iterations, 2400) << method;
+  }
+}
+
 // The limbs' landmark offsets are a data term's calibration: only their ablation holds them fixed;
 // the baselines keep them, so they are compared with atu on the same landmarks.
 TEST(TrackingBenchmark, OnlyTheLimbBiasAblationHoldsTheLimbsOffsetsFixed) {
