@@ -228,7 +228,7 @@ void add_track_commands(CLI::App& app, Commands& commands) {
       j["priors"] = prior_json;  // which prior served which model ("*": every model without its own)
       j["machine"] = machine_json();
       j["iterations"] = {{"atu", b->bench.tracker.iterations},
-                         {"per_frame", b->bench.per_frame_iterations > 0 ? b->bench.per_frame_iterations : b->bench.tracker.iterations}};
+                         {"per_frame", eval::method_options("per_frame", b->bench.tracker, b->bench.per_frame_iterations).iterations}};
       emit_json(j.dump(2), b->json);
     }
   }});

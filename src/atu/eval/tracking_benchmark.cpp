@@ -118,9 +118,6 @@ std::vector<TrackingSequence> parse_tracking_sequences(const std::string& text, 
 fit::TrackerOptions method_options(const std::string& method, const fit::TrackerOptions& atu, int per_frame_iterations) {
   fit::TrackerOptions o = atu;
   if (method == "atu") return o;
-  if (per_frame_iterations > 0 && (method == "per_frame" || method == "per_frame_smoothed" || method == "opt_parameters")) {
-    o.iterations = per_frame_iterations;
-  }
   if (method == "per_frame" || method == "per_frame_smoothed") {
     o.trajectory.kind = fit::TrajectoryKind::kPerFrame;
     o.temporal_weight = 0;
@@ -165,6 +162,7 @@ fit::TrackerOptions method_options(const std::string& method, const fit::Tracker
          "no_acceleration, no_bending, no_pose_prior, no_world, no_world_angles, no_shading, no_filter, no_twist, no_warmup, "
          "no_leg_depth, no_limb_bias, no_still_feet, opt_parameters){}", method, method.find(',') != std::string::npos ? "; separate names with spaces, not commas" : "");
   }
+  if (per_frame_iterations > 0 && o.trajectory.kind == fit::TrajectoryKind::kPerFrame) o.iterations = per_frame_iterations;
   return o;
 }
 

@@ -59,8 +59,8 @@ struct TrackingBenchmarkOptions {
   int width = 384, height = 640;  // video and working size
   int max_frames = -1;            // testing: cut every sequence
   fit::TrackerOptions tracker;    // for "atu"; the others change it as their names say
-  // Full-fit iterations of the methods with per-frame parameters (per_frame, per_frame_smoothed,
-  // opt_parameters); 0: the tracker's. A frame's own parameters move only in the steps whose
+  // Full-fit iterations of the methods whose trajectory is per-frame parameters (per_frame,
+  // per_frame_smoothed, opt_parameters); 0: the tracker's. A frame's own parameters move only in the steps whose
   // batch holds it (iterations * batch / frames of them: 128 of 2400 on a 150-frame clip), while
   // the MLPs' shared weights move every frame at every step, so at the tracker's count those fits
   // stop far from converged. SMPLify-X, the paper's baseline, fits each frame to convergence. On
