@@ -22,10 +22,10 @@ class Stopwatch {
 // Accumulates seconds and call counts under names; not thread-safe (one per stage).
 class TimingTable {
  public:
-  void add(const std::string& name, double seconds) {
+  void add(const std::string& name, double seconds, long calls = 1) {
     auto& entry = entries_[name];
     entry.seconds += seconds;
-    entry.calls += 1;
+    entry.calls += calls;
   }
   struct Entry {
     double seconds = 0.0;

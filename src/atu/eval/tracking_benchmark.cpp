@@ -249,6 +249,7 @@ nlohmann::json TrackingBenchmarkResult::to_json() const {
       r["restarts"] = results[m][s].restarts;
       r["refits"] = results[m][s].refits;
       r["iterations"] = results[m][s].iterations;
+      r["refine_iterations"] = results[m][s].refine_iterations;
       r["converged"] = results[m][s].converged;
       per.push_back(r);
     }
@@ -283,7 +284,8 @@ nlohmann::json TrackingBenchmarkResult::to_json() const {
                      {"frames_poorly_fit", "frames whose landmark distance exceeds the guard's threshold"},
                      {"restarts", "warm-ups the divergence guard started again (in the fit returned)"},
                      {"refits", "whole fits the divergence guard started again"},
-                     {"iterations", "done by the fit returned, its warm-up's included"},
+                     {"iterations", "done by the fit returned, its warm-up's and its per-frame refinement's included"},
+                     {"refine_iterations", "of those, the per-frame refinement's (atu's --refine-iterations)"},
                      {"converged", "whether the fit returned stopped early, its loss settled"},
                      {"prior_frames_seen", "frames of the sequence its prior trained on (-1: the prior does not say; "
                                            "version 2 asks for 0)"}}},
@@ -475,6 +477,7 @@ TrackingBenchmarkResult run_tracking_benchmark(const std::vector<TrackingSequenc
       msr.restarts = r.restarts;
       msr.refits = r.refits;
       msr.iterations = r.iterations;
+      msr.refine_iterations = r.refine_iterations;
       msr.converged = r.converged;
     };
     for (size_t m = 0; m < options.methods.size(); ++m) {

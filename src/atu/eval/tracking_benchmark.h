@@ -96,6 +96,7 @@ struct MethodSequenceResult {
   int restarts = 0;
   int refits = 0;
   int iterations = 0;      // done by the fit returned, its warm-up's included
+  int refine_iterations = 0;  // of those, the per-frame refinement's (fit/tracker.h)
   bool converged = false;  // it stopped before its last iteration (fit/tracker.h)
 };
 

@@ -172,6 +172,20 @@ TrajectoryOutput frames_of(const TrajectoryOutput& r, int64_t begin, int64_t end
   return {r.pose_delta.slice(0, begin, end), r.rotation_delta.slice(0, begin, end), r.translation_delta.slice(0, begin, end)};
 }
 
+// How a call to fit_trajectory runs beside the options: a start for per-frame parameters,
+// and what it hands back besides its result.
+struct StageIo {
+  const TrajectoryOutput* initial = nullptr;  // per-frame parameters' start (every frame), or none: zero
+  const char* progress_label = "tracking";
+  TrajectoryOutput* raw = nullptr;            // out: the trajectory's residuals of every frame, before the output filter
+  int steps = 0;                              // out: iterations this call ran (stop_after counts these)
+};
+
+TrackingResult fit_trajectory(const body::BodyModel& model, const Registration& registration, const Binding& binding,
+                              const MatX3f& mesh_vertices, const MatX3i& mesh_faces, const TrackingObservations& obs,
+                              const body::PosePrior* prior, const TrackerOptions& o, const FeatureTerm& features,
+                              StageIo& io);
+
 }  // namespace
 
 bool loss_window_converged(double previous_mean, double mean, double tolerance) {
@@ -182,15 +196,23 @@ bool schedule_lets_fit_stop(int done, int iterations, double learning_rate_end) 
   return learning_rate_end >= 1.0 || 2 * static_cast<int64_t>(done) >= iterations;
 }
 
-TrackingResult track(const body::BodyModel& model, const Registration& registration, const Binding& binding,
-                     const MatX3f& mesh_vertices, const MatX3i& mesh_faces, const TrackingObservations& obs,
-                     const body::PosePrior* prior, const TrackerOptions& o, const FeatureTerm& features) {
-  check_inputs(model, binding, mesh_vertices, obs);
+namespace {
+
+TrackingResult fit_trajectory(const body::BodyModel& model, const Registration& registration, const Binding& binding,
+                              const MatX3f& mesh_vertices, const MatX3i& mesh_faces, const TrackingObservations& obs,
+                              const body::PosePrior* prior, const TrackerOptions& o, const FeatureTerm& features,
+                              StageIo& io) {
   torch::manual_seed(o.seed);
   const int T = obs.frames(), J = model.num_joints();
   TrackingResult result;
   result.frames = T;
-  Trajectory trajectory(T, J, o.trajectory);
+  // A new trajectory as these options make it, at the given start.
+  const auto make_trajectory = [&] {
+    Trajectory t(T, J, o.trajectory);
+    if (io.initial) t->set_per_frame(*io.initial);
+    return t;
+  };
+  Trajectory trajectory = make_trajectory();
   torch::Tensor offsets;
   if (o.offsets) offsets = torch::zeros({T, mesh_vertices.rows(), 3}).requires_grad_(true);
   Deformer deform(model, registration, binding, trajectory, offsets, o.trajectory.pin_first_frame);
@@ -406,7 +428,7 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
   // A fresh start: the trajectory initialised as a new one with `seed`, the offsets zero.
   const auto initialise_again = [&](uint64_t seed) {
     torch::manual_seed(seed);
-    set_trajectory(Trajectory(T, J, o.trajectory)->parameters());
+    set_trajectory(make_trajectory()->parameters());
     clear_average();
     torch::NoGradGuard no_grad;
     if (offsets.defined()) offsets.zero_();
@@ -556,7 +578,7 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
     std::filesystem::rename(tmp, o.checkpoint);
   };
 
-  Progress progress("tracking", total_iterations);
+  Progress progress(io.progress_label, total_iterations);
   progress.set(start);
   int it = start, steps = 0;
   for (;;) {  // a whole fit, and again when the guard starts it over
@@ -757,6 +779,7 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
       const double value = loss.item<double>();
       if (!std::isfinite(value)) fail(ErrorCode::kInternal, kStage, "", "the loss became {} at iteration {}", value, it);
       ++steps;
+      io.steps = steps;
       const int done = it + 1;
       if (done > average_from) accumulate_average();
       if (done % o.log_every == 0 || done == total_iterations) {
@@ -875,6 +898,7 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
   // Every frame, in batch-sized chunks.
   torch::NoGradGuard no_grad;
   ScopedTimer timer(result.timings, "final evaluation");
+  if (io.raw) *io.raw = trajectory->forward(torch::arange(T, torch::kInt64));
   const TrajectoryOutput residuals = returned_residuals();
   std::vector<torch::Tensor> pose, rotation, translation, body_v, joints, mesh, blazepose;
   for (int f = 0; f < T; f += o.batch) {
@@ -919,6 +943,65 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
     fail(ErrorCode::kInternal, kStage, "", "the tracked meshes hold NaN or Inf");
   }
   return result;
+}
+
+// The per-frame refinement's options: the MLPs' fit's, on per-frame parameters, without a
+// warm-up or fresh starts (a fresh start would repeat the same start), its own checkpoint.
+TrackerOptions refinement_options(const TrackerOptions& o, int steps_taken) {
+  TrackerOptions r = o;
+  r.trajectory.kind = TrajectoryKind::kPerFrame;
+  r.iterations = o.refine_iterations;
+  r.refine_iterations = 0;
+  r.warmup_epochs = 0;
+  r.restarts = 0;
+  r.refits = 0;
+  r.average_tail = 0;
+  if (!o.checkpoint.empty()) r.checkpoint = o.checkpoint.string() + ".refine";
+  if (o.stop_after >= 0) r.stop_after = std::max(0, o.stop_after - steps_taken);
+  return r;
+}
+
+double poor_share(const LandmarkFit& fit) {
+  return fit.measured > 0 ? static_cast<double>(fit.poor.size()) / fit.measured : 0.0;
+}
+
+}  // namespace
+
+TrackingResult track(const body::BodyModel& model, const Registration& registration, const Binding& binding,
+                     const MatX3f& mesh_vertices, const MatX3i& mesh_faces, const TrackingObservations& obs,
+                     const body::PosePrior* prior, const TrackerOptions& o, const FeatureTerm& features) {
+  check_inputs(model, binding, mesh_vertices, obs);
+  const bool refine = o.refine_iterations > 0 && o.trajectory.kind == TrajectoryKind::kMlp;
+  TrajectoryOutput mlp_residuals;
+  StageIo mlp_io;
+  mlp_io.raw = refine ? &mlp_residuals : nullptr;
+  TrackingResult mlps = fit_trajectory(model, registration, binding, mesh_vertices, mesh_faces, obs, prior, o, features, mlp_io);
+  if (!refine || mlps.interrupted) return mlps;
+
+  spdlog::info("tracking: refining per-frame parameters from the MLPs' trajectory ({} iterations at most)", o.refine_iterations);
+  StageIo refine_io;
+  refine_io.initial = &mlp_residuals;
+  refine_io.progress_label = "refining";
+  TrackingResult refined = fit_trajectory(model, registration, binding, mesh_vertices, mesh_faces, obs, prior,
+                                          refinement_options(o, mlp_io.steps), features, refine_io);
+  // The divergence guard: a refinement that leaves more frames poorly fit than the guard allows,
+  // where the MLPs' track did not, is not kept.
+  const double before = poor_share(mlps.landmark_fit), after = poor_share(refined.landmark_fit);
+  if (!refined.interrupted && after > o.refit_fraction && after > before) {
+    spdlog::warn("tracking: the per-frame refinement left {:.0f}% of the frames poorly fit against the MLPs' {:.0f}%; the MLPs' "
+                 "track is returned", 100 * after, 100 * before);
+    return mlps;
+  }
+  refined.refine_iterations = refined.iterations;
+  refined.resumed_at = refined.resumed_at >= 0 ? mlps.iterations + refined.resumed_at : mlps.resumed_at;
+  refined.iterations += mlps.iterations;
+  for (TrackingLogEntry& e : refined.log) e.iteration += mlps.iterations;
+  refined.log.insert(refined.log.begin(), mlps.log.begin(), mlps.log.end());
+  for (const auto& [name, entry] : mlps.timings.entries()) refined.timings.add(name, entry.seconds, entry.calls);
+  refined.warmup_fit = mlps.warmup_fit;
+  refined.restarts = mlps.restarts;
+  refined.refits = mlps.refits;
+  return refined;
 }
 
 }  // namespace atu::fit

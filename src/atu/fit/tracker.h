@@ -20,6 +20,8 @@
 //     + w_still L_still (foot points the video shows planted, held still; not in the paper)
 //     + w_arap ARAP(D(S)) + w_offset |Delta|^2
 // The trajectory's output is smoothed along time before it is returned (not in the paper).
+// With refine_iterations, per-frame parameters started at the MLPs' trajectory are fitted to
+// the same loss after the MLPs' fit (not in the paper).
 // Every term is logged and timed; a checkpoint (parameters, Adam's state, the log) is written
 // every N iterations and a run resumes from it; batches are drawn from the iteration number,
 // so a resumed run repeats an uninterrupted one (and a fit that had converged is not iterated
@@ -94,6 +96,15 @@ struct TrackerOptions {
   // the walk's and the jump's MPJPE 0.5 mm up (docs/tracking-history.md): the fit still improves
   // over that quarter, so the mean carries older, worse iterates.
   double average_tail = 0.0;
+  // After the MLPs' fit, a per-frame refinement (not in the paper; 0: none): per-frame
+  // parameters start at the MLPs' trajectory (before the output filter) and are fitted for this
+  // many more iterations at per_frame_learning_rate with every term kept (the temporal ones
+  // included), its own cosine schedule and convergence rule, no warm-up; the output filter then
+  // applies as without it. A frame's own parameters follow a quick motion that the MLPs' shared
+  // weights hold back, and fitted from the registration to convergence they track the benchmark
+  // better than the MLPs do (README, Tracking), but need 5x the iterations to get there; from the
+  // MLPs' trajectory they start close. Its checkpoint is `checkpoint` with ".refine" appended.
+  int refine_iterations = 0;
   bool offsets = false;           // per-vertex offsets Delta_t with ARAP (the paper's; ARAP doubles a step's time)
   double joint_weight = 1.0;
   // BlazePose's metric 3D landmarks, a depth cue the 2D term lacks (not in the paper). Their
@@ -278,7 +289,8 @@ struct TrackingResult {
   torch::Tensor landmark_targets;
   std::vector<TrackingLogEntry> log;
   TimingTable timings;            // per loss term and per stage
-  int iterations = 0;             // done by the fit returned (including before a resume)
+  int iterations = 0;             // done by the fit returned (including before a resume; the refinement's included)
+  int refine_iterations = 0;      // of those, the per-frame refinement's (0: none ran)
   int resumed_at = -1;            // the checkpoint's iteration, -1 when started fresh
   bool converged = false;
   double landmark_bias_px = 0;    // the largest frame-0 landmark bias removed

@@ -405,6 +405,55 @@ TEST(Tracker, TailAveragingReturnsTheMeanOfTheLastIteratesAndResumesInsideItsWin
   expect_resume_ends_like_the_whole_run(*s, o, "tracker_average_resume", 25, 20);
 }
 
+// The per-frame refinement starts where the MLPs ended: at a learning rate of 0 it returns
+// the MLPs' track; at the default one it lowers the loss they ended at, frame 0 kept. (On this
+// sequence's exact 2D observations without the 3D landmarks, a lower loss is not a lower joint
+// error: depth is free. The benchmark measures that: README, Tracking.)
+TEST(Tracker, PerFrameRefinementStartsAtTheMlpsTrackAndLowersTheirLoss) {
+  auto s = make_sequence();
+  if (!s) GTEST_SKIP() << "assimp-testmodels not installed";
+  TrackerOptions o = quick_options();
+  o.iterations = 40;
+  o.output_smoothing_s = 0.05;  // the filter applies to the refined track as to the MLPs'
+  const TrackingResult mlps = track_sequence(*s, o);
+  EXPECT_EQ(mlps.refine_iterations, 0);
+  o.refine_iterations = 60;
+  o.per_frame_learning_rate = 0;
+  const TrackingResult still = track_sequence(*s, o);
+  EXPECT_EQ(still.refine_iterations, 60);
+  EXPECT_EQ(still.iterations, 100);
+  EXPECT_TRUE(torch::allclose(still.body_joints, mlps.body_joints, 1e-5, 1e-6))
+      << (still.body_joints - mlps.body_joints).abs().max().item<double>();
+  o.per_frame_learning_rate = TrackerOptions{}.per_frame_learning_rate;
+  const TrackingResult refined = track_sequence(*s, o);
+  const double before = mpjpe(mlps.body_joints, s->gt_joints), after = mpjpe(refined.body_joints, s->gt_joints);
+  std::printf("MPJPE (normalised units): the MLPs' %.4f after %d iterations, refined %.4f after %d more; loss %.4f -> %.4f\n",
+              before, mlps.iterations, after, refined.refine_iterations, mlps.log.back().total, refined.log.back().total);
+  // The batch holds all 8 frames, so a step's loss is the whole sequence's.
+  EXPECT_LT(refined.log.back().total, 0.95 * mlps.log.back().total);
+  EXPECT_LT((refined.body_joints[0] - s->gt_joints[0]).abs().max().item<double>(), 1e-4);  // frame 0 pinned
+  // One log over both fits, in iteration order: the MLPs' 4 entries, then the refinement's 6.
+  ASSERT_EQ(refined.log.size(), 10u);
+  for (size_t k = 1; k < refined.log.size(); ++k) EXPECT_GT(refined.log[k].iteration, refined.log[k - 1].iteration);
+  EXPECT_EQ(refined.log.back().iteration, 100);
+  // A per-frame fit has nothing to refine.
+  o.trajectory.kind = TrajectoryKind::kPerFrame;
+  EXPECT_EQ(track_sequence(*s, o).refine_iterations, 0);
+}
+
+// Killed during the refinement (after the MLPs' 20 and 15 of its own; its last checkpoint at
+// 10), a resumed run takes the MLPs' finished fit from their checkpoint and the refinement from
+// its own, and ends as the whole run did.
+TEST(Tracker, ARunKilledDuringTheRefinementResumesThereAndEndsLikeTheWholeRun) {
+  auto s = make_sequence();
+  if (!s) GTEST_SKIP() << "assimp-testmodels not installed";
+  TrackerOptions o = quick_options();
+  o.iterations = 20;
+  o.refine_iterations = 20;
+  o.checkpoint_every = 10;
+  expect_resume_ends_like_the_whole_run(*s, o, "tracker_refine_resume", 35, 30);
+}
+
 TEST(Tracker, ACheckpointOfAnotherTrajectoryIsRefusedByName) {
   auto s = make_sequence();
   if (!s) GTEST_SKIP() << "assimp-testmodels not installed";

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "atu/core/error.h"
+
 namespace atu::fit {
 
 TrajectoryImpl::TrajectoryImpl(int frames, int joints, const TrajectoryOptions& options)
@@ -46,6 +48,22 @@ torch::Tensor TrajectoryImpl::encode(const torch::Tensor& frames) const {
   const torch::Tensor t = frames.to(torch::kFloat32) / std::max(1, frames_ - 1);  // [0,1]
   const torch::Tensor phase = t.unsqueeze(1) * frequencies_.unsqueeze(0);
   return torch::cat({phase.sin(), phase.cos()}, 1);
+}
+
+void TrajectoryImpl::set_per_frame(const TrajectoryOutput& r) {
+  if (options_.kind != TrajectoryKind::kPerFrame) {
+    fail(ErrorCode::kInternal, "tracking", "", "set_per_frame on an MLP trajectory");
+  }
+  const std::vector<int64_t> pose{frames_, joints_, 3}, three{frames_, 3};
+  if (!r.pose_delta.defined() || r.pose_delta.sizes().vec() != pose || !r.rotation_delta.defined() ||
+      r.rotation_delta.sizes().vec() != three || !r.translation_delta.defined() || r.translation_delta.sizes().vec() != three) {
+    fail(ErrorCode::kBadValue, "tracking", "", "per-frame residuals must be ({},{},3), ({},3) and ({},3)", frames_, joints_,
+         frames_, frames_);
+  }
+  torch::NoGradGuard no_grad;
+  pose_table_.copy_(r.pose_delta.slice(1, 1));
+  rotation_table_.copy_(r.rotation_delta);
+  translation_table_.copy_(r.translation_delta);
 }
 
 TrajectoryOutput TrajectoryImpl::forward(const torch::Tensor& frames) {

@@ -42,6 +42,10 @@ class TrajectoryImpl : public torch::nn::Module {
   // (B,encoding) encoding of frame indices; exposed for tests.
   torch::Tensor encode(const torch::Tensor& frames) const;
   int frames() const { return frames_; }
+  // Per-frame parameters only: the tables set to `residuals` of every frame (pose_delta (T,J,3)
+  // float32, its root row ignored; rotation_delta (T,3); translation_delta (T,3)), e.g. the MLPs'
+  // output, for a per-frame fit that starts where theirs ended.
+  void set_per_frame(const TrajectoryOutput& residuals);
 
  private:
   torch::nn::Sequential make_mlp(int out);

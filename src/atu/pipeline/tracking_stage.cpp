@@ -114,6 +114,7 @@ void write_tracking(const std::filesystem::path& dir, const InputMesh& input, co
   const nlohmann::json report = {{"frames", r.frames},
                                  {"fps", tracked.fps},
                                  {"iterations", r.iterations},
+                                 {"refine_iterations", r.refine_iterations},
                                  {"converged", r.converged},
                                  {"resumed_at", r.resumed_at},
                                  {"frames_without_person", tracked.observations.missing},
