@@ -102,8 +102,11 @@ struct TrackerOptions {
   // included), its own cosine schedule and convergence rule, no warm-up; the output filter then
   // applies as without it. A frame's own parameters follow a quick motion that the MLPs' shared
   // weights hold back, and fitted from the registration to convergence they track the benchmark
-  // better than the MLPs do (README, Tracking), but need 5x the iterations to get there; from the
-  // MLPs' trajectory they start close. Its checkpoint is `checkpoint` with ".refine" appended.
+  // better than the MLPs do, but need 5x the iterations to get there; from the MLPs' trajectory
+  // they start close. 2400 took the benchmark's mean MPJPE from 0.0499 to 0.0453 m at seed 0,
+  // every sequence better, at about 70% more tracking time, past the runtime goal, so it is off;
+  // 1600 + 800 tracked the walk and the jump no better than 2400 alone (README, Tracking). Its
+  // checkpoint is `checkpoint` with ".refine" appended.
   int refine_iterations = 0;
   bool offsets = false;           // per-vertex offsets Delta_t with ARAP (the paper's; ARAP doubles a step's time)
   double joint_weight = 1.0;
