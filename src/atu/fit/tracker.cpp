@@ -946,8 +946,10 @@ TrackingResult fit_trajectory(const body::BodyModel& model, const Registration& 
 }
 
 // The per-frame refinement's options: the MLPs' fit's, on per-frame parameters, without a
-// warm-up or fresh starts (a fresh start would repeat the same start), its own checkpoint.
-TrackerOptions refinement_options(const TrackerOptions& o, int steps_taken) {
+// warm-up or fresh starts (a fresh start would repeat the same start), its own checkpoint. It
+// resumes only where the MLPs' fit resumed finished (`steps_taken` 0): a refinement checkpoint
+// beside an MLPs' fit run again belongs to another start.
+TrackerOptions refinement_options(const TrackerOptions& o, const TrackingResult& mlps, int steps_taken) {
   TrackerOptions r = o;
   r.trajectory.kind = TrajectoryKind::kPerFrame;
   r.iterations = o.refine_iterations;
@@ -958,6 +960,7 @@ TrackerOptions refinement_options(const TrackerOptions& o, int steps_taken) {
   r.average_tail = 0;
   if (!o.checkpoint.empty()) r.checkpoint = o.checkpoint.string() + ".refine";
   if (o.stop_after >= 0) r.stop_after = std::max(0, o.stop_after - steps_taken);
+  r.resume = o.resume && mlps.resumed_at >= 0 && steps_taken == 0;
   return r;
 }
 
@@ -983,9 +986,9 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
   refine_io.initial = &mlp_residuals;
   refine_io.progress_label = "refining";
   TrackingResult refined = fit_trajectory(model, registration, binding, mesh_vertices, mesh_faces, obs, prior,
-                                          refinement_options(o, mlp_io.steps), features, refine_io);
+                                          refinement_options(o, mlps, mlp_io.steps), features, refine_io);
   // The divergence guard: a refinement that leaves more frames poorly fit than the guard allows,
-  // where the MLPs' track did not, is not kept.
+  // and more than the MLPs' track, is not kept.
   const double before = poor_share(mlps.landmark_fit), after = poor_share(refined.landmark_fit);
   if (!refined.interrupted && after > o.refit_fraction && after > before) {
     spdlog::warn("tracking: the per-frame refinement left {:.0f}% of the frames poorly fit against the MLPs' {:.0f}%; the MLPs' "

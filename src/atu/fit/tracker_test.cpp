@@ -452,6 +452,17 @@ TEST(Tracker, ARunKilledDuringTheRefinementResumesThereAndEndsLikeTheWholeRun) {
   o.refine_iterations = 20;
   o.checkpoint_every = 10;
   expect_resume_ends_like_the_whole_run(*s, o, "tracker_refine_resume", 35, 30);
+  // Beside an MLPs' fit that runs again (its checkpoint gone), the refinement's checkpoint is not
+  // taken up: it started from other MLPs.
+  const fs::path dir = atu::testing::fresh_temp_dir("tracker_refine_stale");
+  o.checkpoint = dir / "a.pt";
+  const TrackingResult whole = track_sequence(*s, o);
+  ASSERT_TRUE(fs::exists(dir / "a.pt.refine"));
+  fs::remove(dir / "a.pt");
+  o.resume = true;
+  const TrackingResult again = track_sequence(*s, o);
+  EXPECT_EQ(again.resumed_at, -1);
+  EXPECT_EQ(again.iterations, whole.iterations);
 }
 
 TEST(Tracker, ACheckpointOfAnotherTrajectoryIsRefusedByName) {
