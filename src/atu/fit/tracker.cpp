@@ -382,10 +382,13 @@ TrackingResult fit_trajectory(const body::BodyModel& model, const Registration& 
   const auto fit_of_trajectory = [&] {
     return fit_of_residuals([&](int64_t f, int64_t end) { return trajectory->forward(torch::arange(f, end, torch::kInt64)); });
   };
-  // Every frame's residuals through the output filter: what the fit returns.
-  const auto returned_residuals = [&] {
+  // Every frame's residuals before the output filter, and through it: what the fit returns.
+  const auto raw_residuals = [&] {
     torch::NoGradGuard no_grad;
-    const TrajectoryOutput all = trajectory->forward(torch::arange(T, torch::kInt64));
+    return trajectory->forward(torch::arange(T, torch::kInt64));
+  };
+  const auto filtered = [&](const TrajectoryOutput& all) {
+    torch::NoGradGuard no_grad;
     const double sigma = o.output_smoothing_s * obs.fps;
     TrajectoryOutput r;
     r.pose_delta = gaussian_smooth_in_time(all.pose_delta, sigma, SequenceEdges::kOddReflect);
@@ -396,7 +399,7 @@ TrackingResult fit_trajectory(const body::BodyModel& model, const Registration& 
   // The fit of the track the tracker would return now, filter included: a jittery trajectory
   // the filter moves off its landmarks is judged as returned (the guard after the full fit).
   const auto fit_of_returned_track = [&] {
-    const TrajectoryOutput r = returned_residuals();
+    const TrajectoryOutput r = filtered(raw_residuals());
     return fit_of_residuals([&](int64_t f, int64_t end) { return frames_of(r, f, end); });
   };
   // Tail averaging: the running sum of the trajectory's parameters over the full fit's last
@@ -898,8 +901,9 @@ TrackingResult fit_trajectory(const body::BodyModel& model, const Registration& 
   // Every frame, in batch-sized chunks.
   torch::NoGradGuard no_grad;
   ScopedTimer timer(result.timings, "final evaluation");
-  if (io.raw) *io.raw = trajectory->forward(torch::arange(T, torch::kInt64));
-  const TrajectoryOutput residuals = returned_residuals();
+  const TrajectoryOutput raw = raw_residuals();
+  if (io.raw) *io.raw = raw;
+  const TrajectoryOutput residuals = filtered(raw);
   std::vector<torch::Tensor> pose, rotation, translation, body_v, joints, mesh, blazepose;
   for (int f = 0; f < T; f += o.batch) {
     const int64_t end = std::min(T, f + o.batch);
