@@ -713,6 +713,7 @@ TEST(Cli, BenchTrackingRunsATinySequenceAndSavesItsTracks) {
     EXPECT_GE(m["per_sequence"][0]["iterations"].get<int>(), 3) << method;
     EXPECT_TRUE(m["per_sequence"][0]["converged"].is_boolean()) << method;
     EXPECT_EQ(m["per_sequence"][0]["refine_iterations"], 0) << method;
+    EXPECT_EQ(m["per_sequence"][0]["refine_iterations_rejected"], 0) << method;
   }
   const io::NpzArchive saved = io::read_npz(dir / "tracks" / "tiny_atu.npz");
   EXPECT_EQ(saved.at("joints").shape, (std::vector<int64_t>{4, 24, 3}));

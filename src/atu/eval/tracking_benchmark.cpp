@@ -217,6 +217,10 @@ std::string TrackingBenchmarkResult::table() const {
         s += fmt::format("({} / {}: {} warm-ups and {} whole fits started again, {} frames poorly fit)\n", methods[m],
                          sequences[q].name, r.restarts, r.refits, r.frames_poorly_fit);
       }
+      if (r.refine_iterations_rejected > 0) {
+        s += fmt::format("({} / {}: the divergence guard did not keep the per-frame refinement's {} iterations)\n",
+                         methods[m], sequences[q].name, r.refine_iterations_rejected);
+      }
       if (r.converged) {
         s += fmt::format("({} / {}: stopped as converged after {} iterations)\n", methods[m], sequences[q].name,
                          r.iterations);
@@ -250,6 +254,7 @@ nlohmann::json TrackingBenchmarkResult::to_json() const {
       r["refits"] = results[m][s].refits;
       r["iterations"] = results[m][s].iterations;
       r["refine_iterations"] = results[m][s].refine_iterations;
+      r["refine_iterations_rejected"] = results[m][s].refine_iterations_rejected;
       r["converged"] = results[m][s].converged;
       per.push_back(r);
     }
@@ -286,6 +291,8 @@ nlohmann::json TrackingBenchmarkResult::to_json() const {
                      {"refits", "whole fits the divergence guard started again"},
                      {"iterations", "done by the fit returned, its warm-up's and its per-frame refinement's included"},
                      {"refine_iterations", "of those, the per-frame refinement's (atu's --refine-iterations)"},
+                     {"refine_iterations_rejected", "a per-frame refinement's that the divergence guard did not keep "
+                                                    "(not in iterations; its time is in seconds)"},
                      {"converged", "whether the fit returned stopped early, its loss settled"},
                      {"prior_frames_seen", "frames of the sequence its prior trained on (-1: the prior does not say; "
                                            "version 2 asks for 0)"}}},
@@ -478,6 +485,7 @@ TrackingBenchmarkResult run_tracking_benchmark(const std::vector<TrackingSequenc
       msr.refits = r.refits;
       msr.iterations = r.iterations;
       msr.refine_iterations = r.refine_iterations;
+      msr.refine_iterations_rejected = r.refine_iterations_rejected;
       msr.converged = r.converged;
     };
     for (size_t m = 0; m < options.methods.size(); ++m) {

@@ -97,6 +97,7 @@ struct MethodSequenceResult {
   int refits = 0;
   int iterations = 0;      // done by the fit returned, its warm-up's included
   int refine_iterations = 0;  // of those, the per-frame refinement's (fit/tracker.h)
+  int refine_iterations_rejected = 0;  // a refinement's the guard did not keep (not in `iterations`)
   bool converged = false;  // it stopped before its last iteration (fit/tracker.h)
 };
 

@@ -989,14 +989,17 @@ TrackingResult track(const body::BodyModel& model, const Registration& registrat
   StageIo refine_io;
   refine_io.initial = &mlp_residuals;
   refine_io.progress_label = "refining";
+  const Stopwatch refine_watch;
   TrackingResult refined = fit_trajectory(model, registration, binding, mesh_vertices, mesh_faces, obs, prior,
                                           refinement_options(o, mlps, mlp_io.steps), features, refine_io);
   // The divergence guard: a refinement that leaves more frames poorly fit than the guard allows,
-  // and more than the MLPs' track, is not kept.
+  // and more than the MLPs' track, is not kept. What it cost is still reported.
   const double before = poor_share(mlps.landmark_fit), after = poor_share(refined.landmark_fit);
   if (!refined.interrupted && after > o.refit_fraction && after > before) {
     spdlog::warn("tracking: the per-frame refinement left {:.0f}% of the frames poorly fit against the MLPs' {:.0f}%; the MLPs' "
                  "track is returned", 100 * after, 100 * before);
+    mlps.refine_iterations_rejected = refined.iterations;
+    mlps.timings.add("refinement not kept", refine_watch.seconds());
     return mlps;
   }
   refined.refine_iterations = refined.iterations;

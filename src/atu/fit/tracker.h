@@ -294,6 +294,9 @@ struct TrackingResult {
   TimingTable timings;            // per loss term and per stage
   int iterations = 0;             // done by the fit returned (including before a resume; the refinement's included)
   int refine_iterations = 0;      // of those, the per-frame refinement's (0: none ran)
+  // Iterations of a per-frame refinement the divergence guard did not keep (the MLPs' track is
+  // returned; not in `iterations`); its time is timings' "refinement not kept".
+  int refine_iterations_rejected = 0;
   int resumed_at = -1;            // the checkpoint's iteration, -1 when started fresh
   bool converged = false;
   double landmark_bias_px = 0;    // the largest frame-0 landmark bias removed

@@ -441,6 +441,28 @@ TEST(Tracker, PerFrameRefinementStartsAtTheMlpsTrackAndLowersTheirLoss) {
   EXPECT_EQ(track_sequence(*s, o).refine_iterations, 0);
 }
 
+// A refinement that throws the body off its landmarks (a learning rate 300x the default's) is
+// not kept: the MLPs' track comes back, and what the refinement ran and cost is still reported.
+TEST(Tracker, ARefinementTheGuardDoesNotKeepReturnsTheMlpsTrackAndReportsItsCost) {
+  auto s = make_sequence();
+  if (!s) GTEST_SKIP() << "assimp-testmodels not installed";
+  TrackerOptions o = quick_options();
+  o.iterations = 40;
+  const TrackingResult mlps = track_sequence(*s, o);
+  o.refine_iterations = 30;
+  o.per_frame_learning_rate = 1.0;
+  const TrackingResult r = track_sequence(*s, o);
+  std::printf("poorly fit frames: the MLPs' %zu of %d\n", mlps.landmark_fit.poor.size(), mlps.landmark_fit.measured);
+  EXPECT_EQ(r.refine_iterations, 0);
+  EXPECT_EQ(r.refine_iterations_rejected, 30);
+  EXPECT_EQ(r.iterations, mlps.iterations);
+  EXPECT_TRUE(torch::allclose(r.body_joints, mlps.body_joints, 1e-5, 1e-6));
+  EXPECT_EQ(r.log.size(), mlps.log.size());
+  ASSERT_EQ(r.timings.entries().count("refinement not kept"), 1u);
+  EXPECT_GT(r.timings.entries().at("refinement not kept").seconds, 0.0);
+  EXPECT_EQ(mlps.refine_iterations_rejected, 0);
+}
+
 // Killed during the refinement (after the MLPs' 20 and 15 of its own; its last checkpoint at
 // 10), a resumed run takes the MLPs' finished fit from their checkpoint and the refinement from
 // its own, and ends as the whole run did.

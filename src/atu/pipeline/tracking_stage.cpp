@@ -115,6 +115,7 @@ void write_tracking(const std::filesystem::path& dir, const InputMesh& input, co
                                  {"fps", tracked.fps},
                                  {"iterations", r.iterations},
                                  {"refine_iterations", r.refine_iterations},
+                                 {"refine_iterations_rejected", r.refine_iterations_rejected},
                                  {"converged", r.converged},
                                  {"resumed_at", r.resumed_at},
                                  {"frames_without_person", tracked.observations.missing},

@@ -72,6 +72,7 @@ TEST(TrackingStage, StillVideoTracksAndWritesItsFiles) {
   EXPECT_EQ(report["restarts"].get<int>(), 0);
   EXPECT_EQ(report["refits"].get<int>(), 0);
   EXPECT_EQ(report["refine_iterations"].get<int>(), 0);  // no per-frame refinement unless asked
+  EXPECT_EQ(report["refine_iterations_rejected"].get<int>(), 0);
   // A still video stays (nearly) still, the 3D-landmark term on (the default): the mesh moves
   // by millimetres at most. Measured 0.045 after 20 steps with the term off (normalised units;
   // the bias the frame-0 calibration leaves) and 0.235 with it on while frame 0's bias was kept
