@@ -21,7 +21,10 @@ import argparse
 import json
 import sys
 
-METRICS = ["mpjpe", "pa_mpjpe", "pve", "accel", "depth_error", "image_plane_error"]
+# (JSON key, column width, decimals) of the printed metrics, in column order.
+COLUMNS = [("mpjpe", 8, 4), ("pa_mpjpe", 10, 4), ("pve", 8, 4), ("accel", 8, 2), ("depth_error", 8, 4),
+           ("image_plane_error", 8, 4)]
+METRICS = [k for k, _, _ in COLUMNS]
 
 
 def fail(message):
@@ -60,6 +63,10 @@ def mean_of(rows, key):
     return sum(r[key] for r in rows) / len(rows)
 
 
+def metric_cells(value_of):
+    return "".join(f"{value_of(k):{w}.{p}f}" for k, w, p in COLUMNS)
+
+
 def print_method(method, sequences):
     print(f"{method}:")
     print(f"  {'sequence':<18}{'MPJPE':>8}{'PA-MPJPE':>10}{'PVE':>8}{'accel':>8}{'depth':>8}{'image':>8}"
@@ -69,13 +76,9 @@ def print_method(method, sequences):
         iters = f"{e.get('iterations', 0)}" + (f" ({refine} refining)" if refine else "")
         if e.get("converged"):
             iters += ", converged"
-        print(f"  {name:<18}{e['mpjpe']:8.4f}{e['pa_mpjpe']:10.4f}{e['pve']:8.4f}{e['accel']:8.2f}"
-              f"{e['depth_error']:8.4f}{e['image_plane_error']:8.4f}{e.get('seconds', 0):9.0f}  {iters}")
+        print(f"  {name:<18}{metric_cells(lambda k: e[k])}{e.get('seconds', 0):9.0f}  {iters}")
     rows = [e for e, _ in sequences.values()]
-    print(f"  {'mean of ' + str(len(rows)):<18}" + "".join(
-        f"{mean_of(rows, k):{w}.{p}f}" for k, w, p in
-        [("mpjpe", 8, 4), ("pa_mpjpe", 10, 4), ("pve", 8, 4), ("accel", 8, 2), ("depth_error", 8, 4),
-         ("image_plane_error", 8, 4)]))
+    print(f"  {'mean of ' + str(len(rows)):<18}{metric_cells(lambda k: mean_of(rows, k))}")
 
 
 def print_margins(table, against, methods):
