@@ -33,6 +33,7 @@ void add_tracker_options(CLI::App* sub, fit::TrackerOptions& t) {
   sub->add_option("--lr-end", t.learning_rate_end, "Learning rates fall along a cosine to this fraction at the last iteration (1: constant)")->check(CLI::Range(0.0, 1.0))->capture_default_str();
   sub->add_option("--average-tail", t.average_tail, "Return the trajectory's parameters averaged over this last fraction of the full fit's iterations (0: the last iterate)")->check(CLI::Range(0.0, 1.0))->capture_default_str();
   sub->add_option("--refine-iterations", t.refine_iterations, "After the MLPs' fit, fit per-frame parameters from their trajectory for at most this many more iterations, every term kept (0: none)")->check(CLI::Range(0, 100000))->capture_default_str();
+  sub->add_option("--refine-lr", t.refine_learning_rate, "Learning rate of the per-frame refinement (--per-frame-lr is the per-frame baselines')")->check(CLI::NonNegativeNumber)->capture_default_str();
   sub->add_option("--mlp-hidden", t.trajectory.hidden, "Hidden units of each trajectory MLP layer (the paper: 128)")->check(CLI::Range(8, 2048))->capture_default_str();
   sub->add_option("--mlp-layers", t.trajectory.layers, "Linear layers per trajectory MLP (the paper: 4)")->check(CLI::Range(2, 16))->capture_default_str();
   sub->add_option("--gm-sigma", t.gm_sigma, "Geman-McClure scale of the landmark term, image heights")->capture_default_str();

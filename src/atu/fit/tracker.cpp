@@ -957,6 +957,7 @@ TrackerOptions refinement_options(const TrackerOptions& o, const TrackingResult&
   TrackerOptions r = o;
   r.trajectory.kind = TrajectoryKind::kPerFrame;
   r.iterations = o.refine_iterations;
+  r.per_frame_learning_rate = o.refine_learning_rate;
   r.refine_iterations = 0;
   r.warmup_epochs = 0;
   r.restarts = 0;

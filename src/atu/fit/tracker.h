@@ -98,16 +98,21 @@ struct TrackerOptions {
   double average_tail = 0.0;
   // After the MLPs' fit, a per-frame refinement (not in the paper; 0: none): per-frame
   // parameters start at the MLPs' trajectory (before the output filter) and are fitted for this
-  // many more iterations at per_frame_learning_rate with every term kept (the temporal ones
+  // many more iterations at refine_learning_rate with every term kept (the temporal ones
   // included), its own cosine schedule and convergence rule, no warm-up; the output filter then
   // applies as without it. A frame's own parameters follow a quick motion that the MLPs' shared
   // weights hold back, and fitted from the registration to convergence they track the benchmark
   // better than the MLPs do, but need 5x the iterations to get there; from the MLPs' trajectory
   // they start close. 2400 took the benchmark's mean MPJPE from 0.0499 to 0.0453 m at seed 0,
-  // every sequence better, at about 70% more tracking time, past the runtime goal, so it is off;
-  // 1600 + 800 tracked the walk and the jump no better than 2400 alone (README, Tracking). Its
+  // every sequence better (at seed 1 the walk too), at 80% more tracking time (the walk alone on
+  // 2 cores: 884 s against 492 s), past the goal, so off; 1600 + 800 gained nothing (README). Its
   // checkpoint is `checkpoint` with ".refine" appended.
   int refine_iterations = 0;
+  // The refinement's learning rate (its per-frame parameters' and, with offsets, theirs), apart
+  // from per_frame_learning_rate, which the per-frame baselines take: 1.5e-3 tracked the
+  // benchmark's six at a mean MPJPE of 0.0448 m against 3e-3's 0.0453, five of six better or
+  // level; 6e-3 was worse (README, Tracking).
+  double refine_learning_rate = 1.5e-3;
   bool offsets = false;           // per-vertex offsets Delta_t with ARAP (the paper's; ARAP doubles a step's time)
   double joint_weight = 1.0;
   // BlazePose's metric 3D landmarks, a depth cue the 2D term lacks (not in the paper). Their

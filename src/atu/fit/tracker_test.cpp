@@ -418,12 +418,14 @@ TEST(Tracker, PerFrameRefinementStartsAtTheMlpsTrackAndLowersTheirLoss) {
   const TrackingResult mlps = track_sequence(*s, o);
   EXPECT_EQ(mlps.refine_iterations, 0);
   o.refine_iterations = 60;
-  o.per_frame_learning_rate = 0;
+  o.refine_learning_rate = 0;
+  o.per_frame_learning_rate = 1.0;  // the per-frame baselines' rate, not the refinement's
   const TrackingResult still = track_sequence(*s, o);
   EXPECT_EQ(still.refine_iterations, 60);
   EXPECT_EQ(still.iterations, 100);
   EXPECT_TRUE(torch::allclose(still.body_joints, mlps.body_joints, 1e-5, 1e-6))
       << (still.body_joints - mlps.body_joints).abs().max().item<double>();
+  o.refine_learning_rate = TrackerOptions{}.refine_learning_rate;
   o.per_frame_learning_rate = TrackerOptions{}.per_frame_learning_rate;
   const TrackingResult refined = track_sequence(*s, o);
   const double before = mpjpe(mlps.body_joints, s->gt_joints), after = mpjpe(refined.body_joints, s->gt_joints);
@@ -441,7 +443,7 @@ TEST(Tracker, PerFrameRefinementStartsAtTheMlpsTrackAndLowersTheirLoss) {
   EXPECT_EQ(track_sequence(*s, o).refine_iterations, 0);
 }
 
-// A refinement that throws the body off its landmarks (a learning rate 300x the default's) is
+// A refinement that throws the body off its landmarks (a learning rate of 1, ~700x the default's) is
 // not kept: the MLPs' track comes back, and what the refinement ran and cost is still reported.
 TEST(Tracker, ARefinementTheGuardDoesNotKeepReturnsTheMlpsTrackAndReportsItsCost) {
   auto s = make_sequence();
@@ -450,7 +452,7 @@ TEST(Tracker, ARefinementTheGuardDoesNotKeepReturnsTheMlpsTrackAndReportsItsCost
   o.iterations = 40;
   const TrackingResult mlps = track_sequence(*s, o);
   o.refine_iterations = 30;
-  o.per_frame_learning_rate = 1.0;
+  o.refine_learning_rate = 1.0;
   const TrackingResult r = track_sequence(*s, o);
   std::printf("poorly fit frames: the MLPs' %zu of %d\n", mlps.landmark_fit.poor.size(), mlps.landmark_fit.measured);
   EXPECT_EQ(r.refine_iterations, 0);
