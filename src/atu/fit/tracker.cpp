@@ -685,18 +685,19 @@ TrackingResult fit_trajectory(const body::BodyModel& model, const Registration& 
       }
       if (!warming_up) {
         ScopedTimer timer(result.timings, "term silhouette");
-        torch::Tensor alpha = render::soft_silhouette(s.mesh, faces, {sil_camera}, sil_h, sil_w, o.silhouette);
+        const torch::Tensor target = obs.silhouettes.index_select(0, frames);
         if (o.debias_silhouette) {
           // A dense mesh's soft silhouette spills past the outline (many sub-pixel faces add up
           // outside it), and BCE against a hard mask then shrinks the body (measured: a still
           // video drifted 0.4 body heights away from the camera in 20 steps). The values are the
-          // hard render of the same mesh, the gradient the soft one's (silhouette_mismatch).
+          // hard render of the same mesh, the gradient the soft one's (silhouette_mismatch), so
+          // the soft one is needed only where the hard one and the mask differ.
           torch::Tensor hard;
           if (shading) {
-            hard = lambert.mask.to(alpha.scalar_type());
+            hard = lambert.mask.to(target.scalar_type());
           } else {
             torch::NoGradGuard no_grad;
-            hard = torch::zeros_like(alpha);
+            hard = torch::zeros_like(target);
             for (int64_t b = 0; b < B; ++b) {
               const torch::Tensor v = s.mesh[b].detach().contiguous();
               const Image mask = render::render_mask(Eigen::Map<const MatX3f>(v.data_ptr<float>(), v.size(0), 3), mesh_faces, sil_camera);
@@ -706,9 +707,12 @@ TrackingResult fit_trajectory(const body::BodyModel& model, const Registration& 
               }
             }
           }
-          terms[1] = o.silhouette_weight * silhouette_mismatch(alpha, hard, obs.silhouettes.index_select(0, frames));
+          const torch::Tensor alpha =
+              render::soft_silhouette(s.mesh, faces, {sil_camera}, sil_h, sil_w, o.silhouette, hard != target);
+          terms[1] = o.silhouette_weight * silhouette_mismatch(alpha, hard, target);
         } else {
-          terms[1] = o.silhouette_weight * silhouette_bce(alpha, obs.silhouettes.index_select(0, frames));
+          const torch::Tensor alpha = render::soft_silhouette(s.mesh, faces, {sil_camera}, sil_h, sil_w, o.silhouette);
+          terms[1] = o.silhouette_weight * silhouette_bce(alpha, target);
         }
       }
       if (shading) {

@@ -93,8 +93,9 @@ void BM_Interpolate64(benchmark::State& state) {
   state.SetLabel(fmt::format("{} batch {} {}x{} C=64 threads={}", scene().name, kBatch, width, height, state.range(0)));
 }
 
-// The CPU kernel alone, one thread, by instruction set (0 scalar, 1 SSE2, 2 AVX2) and pass
-// (0 forward, 1 backward), at sigma = 3.7 px^2.
+// The CPU kernel alone, one thread, by instruction set (0 scalar, 1 SSE2, 2 AVX2), pass
+// (0 forward, 1 backward) and pixels (0 all; 1 where the hard silhouette and itself moved
+// 2 px sideways differ, as the tracker's debiased term asks for), at sigma = 3.7 px^2.
 void BM_SoftSilhouetteKernel(benchmark::State& state) {
   configure_runtime();
   at::set_num_threads(1);
@@ -106,13 +107,19 @@ void BM_SoftSilhouetteKernel(benchmark::State& state) {
   const SoftSilhouetteOptions options;
   const Projected p = project_vertices(scene().vertices, scene().cameras);
   const torch::Tensor valid = p.depth > options.near;
+  torch::Tensor needed;
+  if (state.range(2) == 1) {
+    const torch::Tensor hard =
+        kernels::soft_silhouette_forward_cpu(p.pixels, valid, scene().faces, kHeight, kWidth, options.sigma, options.epsilon)[0] > 0.5;
+    needed = hard.logical_xor(hard.roll(2, 2));
+  }
   const auto forward = kernels::soft_silhouette_forward_cpu(p.pixels, valid, scene().faces, kHeight, kWidth, options.sigma,
-                                                            options.epsilon, simd);
-  const torch::Tensor grad_alpha = torch::ones_like(forward[0]);
+                                                            options.epsilon, needed, simd);
+  const torch::Tensor grad_alpha = needed.defined() ? needed.to(torch::kFloat32) : torch::ones_like(forward[0]);
   for (auto _ : state) {
     if (state.range(1) == 0) {
       const auto out = kernels::soft_silhouette_forward_cpu(p.pixels, valid, scene().faces, kHeight, kWidth, options.sigma,
-                                                            options.epsilon, simd);
+                                                            options.epsilon, needed, simd);
       benchmark::DoNotOptimize(out[0].data_ptr<float>());
     } else {
       const torch::Tensor g = kernels::soft_silhouette_backward_cpu(grad_alpha, forward[1], p.pixels, valid, scene().faces,
@@ -121,12 +128,13 @@ void BM_SoftSilhouetteKernel(benchmark::State& state) {
     }
   }
   static const char* const kSimd[] = {"scalar", "SSE2", "AVX2"};
-  state.SetLabel(fmt::format("{} batch {} {}x{} {} {}", scene().name, kBatch, kWidth, kHeight, kSimd[state.range(0)],
-                             state.range(1) == 0 ? "forward" : "backward"));
+  const double share = needed.defined() ? needed.to(torch::kFloat32).mean().item<double>() : 1.0;
+  state.SetLabel(fmt::format("{} batch {} {}x{} {} {} pixels {:.1f}%", scene().name, kBatch, kWidth, kHeight, kSimd[state.range(0)],
+                             state.range(1) == 0 ? "forward" : "backward", 100 * share));
 }
 BENCHMARK(BM_SoftSilhouetteKernel)
-    ->ArgNames({"simd", "backward"})
-    ->ArgsProduct({{0, 1, 2}, {0, 1}})
+    ->ArgNames({"simd", "backward", "needed"})
+    ->ArgsProduct({{0, 1, 2}, {0, 1}, {0, 1}})
     ->Unit(benchmark::kMillisecond);
 
 // Second argument: sigma in tenths of a squared pixel.

@@ -7,6 +7,12 @@
 // Forward stores keep = prod_k (1 - p_k) per pixel. The backward needs, per pair,
 // d alpha / d d_k = -keep * p_k / sigma: (1 - p_k) cancels analytically, so faces that
 // saturate a pixel (p_k -> 1) need no division by a vanishing number.
+//
+// Both passes leave out the (face, band of rows) pairs that reach no pixel they must visit:
+// the backward's are the pixels with a gradient that are not saturated (inside a body most
+// pixels are), the forward's those the caller asks for (all, unless `needed` says). A tile map
+// per image (8 x 8 pixels, a prefix count per band of rows) answers for a face's box in O(1).
+// What is left out would have added exactly nothing, so the results are the same to the bit.
 #include <ATen/Parallel.h>
 
 #include <algorithm>
@@ -52,6 +58,47 @@ inline Nearest<T> signed_distance(const Face2<T>& f, T px, T py) {
   return n;
 }
 
+// The 8 x 8 tiles of each image that hold a pixel the pass must visit.
+struct LiveTiles {
+  static constexpr int kTile = 8;  // columns per tile; rows per tile = kBandRows
+  int tiles_x = 0;
+  std::vector<std::vector<int32_t>> prefix;  // per image: per band, tiles_x + 1 running counts
+
+  // Whether band `band_index` of image b has a live tile among the columns [x0, x1].
+  bool any(int64_t b, int band_index, int x0, int x1) const {
+    const int32_t* row = prefix[static_cast<size_t>(b)].data() + static_cast<int64_t>(band_index) * (tiles_x + 1);
+    return row[x1 / kTile + 1] > row[x0 / kTile];
+  }
+};
+
+// live(b, y, x) -> bool for every pixel of the batch.
+template <typename Live>
+LiveTiles live_tiles(int64_t batch, int height, int width, const Live& live) {
+  static_assert(LiveTiles::kTile == kBandRows, "tiles are square, a band of rows high");
+  LiveTiles t;
+  const int bands = (height + kBandRows - 1) / kBandRows;
+  t.tiles_x = (width + LiveTiles::kTile - 1) / LiveTiles::kTile;
+  t.prefix.resize(static_cast<size_t>(batch));
+  at::parallel_for(0, batch, 1, [&](int64_t b0, int64_t b1) {
+    std::vector<char> tile(static_cast<size_t>(t.tiles_x));
+    for (int64_t b = b0; b < b1; ++b) {
+      auto& prefix = t.prefix[static_cast<size_t>(b)];
+      prefix.assign(static_cast<size_t>(bands) * (t.tiles_x + 1), 0);
+      for (int band_index = 0; band_index < bands; ++band_index) {
+        std::fill(tile.begin(), tile.end(), 0);
+        for (int y = band_index * kBandRows; y < std::min(height, (band_index + 1) * kBandRows); ++y) {
+          for (int x = 0; x < width; ++x) {
+            if (live(b, y, x)) tile[static_cast<size_t>(x / LiveTiles::kTile)] = 1;
+          }
+        }
+        int32_t* row = prefix.data() + static_cast<int64_t>(band_index) * (t.tiles_x + 1);
+        for (int i = 0; i < t.tiles_x; ++i) row[i + 1] = row[i] + tile[static_cast<size_t>(i)];
+      }
+    }
+  });
+  return t;
+}
+
 template <typename T>
 struct Setup {
   std::vector<std::vector<Face2<T>>> faces;   // per image
@@ -63,7 +110,7 @@ struct Setup {
 
 template <typename T>
 Setup<T> setup(const torch::Tensor& pixels, const torch::Tensor& valid, const torch::Tensor& faces, int height, int width,
-               T band) {
+               T band, const LiveTiles& live) {
   const int64_t batch = pixels.size(0), nf = faces.size(0);
   const auto p = pixels.accessor<T, 3>();
   const auto ok = valid.accessor<bool, 2>();
@@ -76,6 +123,7 @@ Setup<T> setup(const torch::Tensor& pixels, const torch::Tensor& valid, const to
   s.items.resize(static_cast<size_t>(batch));
   at::parallel_for(0, batch, 1, [&](int64_t b0, int64_t b1) {
     for (int64_t b = b0; b < b1; ++b) {
+      const auto reaches = [&](const Face2<T>& face, int band_index) { return live.any(b, band_index, face.x0, face.x1); };
       auto& list = s.faces[b];
       list.reserve(static_cast<size_t>(nf));
       for (int64_t f = 0; f < nf; ++f) {
@@ -102,6 +150,11 @@ Setup<T> setup(const torch::Tensor& pixels, const torch::Tensor& valid, const to
         face.x1 = static_cast<int>(std::min<T>(width - 1, hi_x));
         face.y0 = static_cast<int>(std::max<T>(0, lo_y));
         face.y1 = static_cast<int>(std::min<T>(height - 1, hi_y));
+        bool reaches_any = false;
+        for (int band_index = face.y0 / kBandRows; band_index <= face.y1 / kBandRows && !reaches_any; ++band_index) {
+          reaches_any = reaches(face, band_index);
+        }
+        if (!reaches_any) continue;
         for (int k = 0; k < 3; ++k) {
           const int n = (k + 1) % 3;
           face.ex[k] = face.x[n] - face.x[k];
@@ -116,7 +169,9 @@ Setup<T> setup(const torch::Tensor& pixels, const torch::Tensor& valid, const to
       auto& offsets = s.offsets[b];
       offsets.assign(static_cast<size_t>(s.bands) + 1, 0);
       for (const auto& face : list) {
-        for (int band_index = face.y0 / kBandRows; band_index <= face.y1 / kBandRows; ++band_index) offsets[band_index + 1]++;
+        for (int band_index = face.y0 / kBandRows; band_index <= face.y1 / kBandRows; ++band_index) {
+          if (reaches(face, band_index)) offsets[band_index + 1]++;
+        }
       }
       for (int i = 0; i < s.bands; ++i) offsets[i + 1] += offsets[i];
       auto& items = s.items[b];
@@ -124,7 +179,7 @@ Setup<T> setup(const torch::Tensor& pixels, const torch::Tensor& valid, const to
       std::vector<int64_t> cursor(offsets.begin(), offsets.end() - 1);
       for (size_t i = 0; i < list.size(); ++i) {
         for (int band_index = list[i].y0 / kBandRows; band_index <= list[i].y1 / kBandRows; ++band_index) {
-          items[cursor[band_index]++] = static_cast<int32_t>(i);
+          if (reaches(list[i], band_index)) items[cursor[band_index]++] = static_cast<int32_t>(i);
         }
       }
     }
@@ -252,16 +307,21 @@ Simd widest_simd() {
 
 std::vector<torch::Tensor> soft_silhouette_forward_cpu(const torch::Tensor& pixels, const torch::Tensor& valid,
                                                        const torch::Tensor& faces, int height, int width, double sigma,
-                                                       double epsilon, Simd simd) {
+                                                       double epsilon, const torch::Tensor& needed, Simd simd) {
   const int64_t batch = pixels.size(0);
-  torch::Tensor keep = torch::ones({batch, height, width}, pixels.options());
+  // A pixel left out starts saturated (keep 0): the span loops pass over it, the backward too.
+  torch::Tensor keep = needed.defined() ? needed.to(pixels.scalar_type()) : torch::ones({batch, height, width}, pixels.options());
+  const bool* wanted = needed.defined() ? needed.data_ptr<bool>() : nullptr;
+  const int64_t image = static_cast<int64_t>(height) * width;
+  const LiveTiles live = live_tiles(batch, height, width, [&](int64_t b, int y, int x) {
+    return wanted == nullptr || wanted[b * image + static_cast<int64_t>(y) * width + x];
+  });
   AT_DISPATCH_FLOATING_TYPES(pixels.scalar_type(), "soft_silhouette_forward_cpu", [&] {
     using T = scalar_t;
     const T band2 = band_squared<T>(sigma, epsilon);
-    const Setup<T> s = setup<T>(pixels, valid, faces, height, width, std::sqrt(std::max(band2, T(0))));
+    const Setup<T> s = setup<T>(pixels, valid, faces, height, width, std::sqrt(std::max(band2, T(0))), live);
     T* k = keep.data_ptr<T>();
     const T inv_sigma = static_cast<T>(1.0 / sigma);
-    const int64_t image = static_cast<int64_t>(height) * width;
     const Simd use = usable_simd<T>(simd, width);
     for_each_band<T>(s, batch, height, width, band2, inv_sigma, [&](int64_t b, const BandOfRows<T>& unit) {
       T* keep_image = k + b * image;
@@ -271,7 +331,9 @@ std::vector<torch::Tensor> soft_silhouette_forward_cpu(const torch::Tensor& pixe
       });
     });
   });
-  return {1 - keep, keep};
+  torch::Tensor alpha = 1 - keep;
+  if (needed.defined()) alpha.masked_fill_(needed.logical_not(), 0);
+  return {alpha, keep};
 }
 
 torch::Tensor soft_silhouette_backward_cpu(const torch::Tensor& grad_alpha, const torch::Tensor& keep, const torch::Tensor& pixels,
@@ -283,14 +345,19 @@ torch::Tensor soft_silhouette_backward_cpu(const torch::Tensor& grad_alpha, cons
   AT_DISPATCH_FLOATING_TYPES(pixels.scalar_type(), "soft_silhouette_backward_cpu", [&] {
     using T = scalar_t;
     const T band2 = band_squared<T>(sigma, epsilon);
-    const Setup<T> s = setup<T>(pixels, valid, faces, height, width, std::sqrt(std::max(band2, T(0))));
     const T* g = grad_alpha.data_ptr<T>();
     const T* k = keep.data_ptr<T>();
+    const int64_t image = static_cast<int64_t>(height) * width;
+    // The span loops' own test: a pixel with no gradient, or saturated, adds nothing.
+    const LiveTiles live = live_tiles(batch, height, width, [&](int64_t b, int y, int x) {
+      const int64_t i = b * image + static_cast<int64_t>(y) * width + x;
+      return g[i] != 0 && k[i] >= kSaturated<T>;
+    });
+    const Setup<T> s = setup<T>(pixels, valid, faces, height, width, std::sqrt(std::max(band2, T(0))), live);
     const T inv_sigma = static_cast<T>(1.0 / sigma);
     const Simd use = usable_simd<T>(simd, width);
     // One gradient buffer per thread: faces of different bands share vertices.
     std::vector<std::vector<T>> partial(static_cast<size_t>(at::get_num_threads()));
-    const int64_t image = static_cast<int64_t>(height) * width;
     for_each_band<T>(s, batch, height, width, band2, inv_sigma, [&](int64_t b, const BandOfRows<T>& unit) {
       auto& buffer = partial[static_cast<size_t>(at::get_thread_num())];
       if (buffer.empty()) buffer.assign(static_cast<size_t>(batch * nv * 2), T(0));

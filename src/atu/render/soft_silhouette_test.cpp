@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include "atu/core/error.h"
 #include "atu/geometry/primitives.h"
 #include "atu/render/project.h"
 
@@ -108,7 +109,7 @@ TEST(SoftSilhouette, EveryInstructionSetGivesTheSameSilhouette) {
   }
   for (auto [w, h] : {std::pair{96, 160}, std::pair{61, 50}, std::pair{6, 40}, std::pair{3, 20}}) {
     const DenseScene s = dense_scene(w, h);
-    const auto scalar = kernels::soft_silhouette_forward_cpu(s.pixels, s.valid, s.faces, h, w, 3.7, 1e-4, Simd::kScalar);
+    const auto scalar = kernels::soft_silhouette_forward_cpu(s.pixels, s.valid, s.faces, h, w, 3.7, 1e-4, {}, Simd::kScalar);
     const torch::Tensor grad_alpha = torch::rand_like(scalar[0]);
     const torch::Tensor scalar_grad =
         kernels::soft_silhouette_backward_cpu(grad_alpha, scalar[1], s.pixels, s.valid, s.faces, 3.7, 1e-4, Simd::kScalar);
@@ -117,7 +118,7 @@ TEST(SoftSilhouette, EveryInstructionSetGivesTheSameSilhouette) {
     torch::Tensor first_lanes;
     for (Simd simd : sets) {
       SCOPED_TRACE(::testing::Message() << w << "x" << h << " instruction set " << static_cast<int>(simd));
-      const auto out = kernels::soft_silhouette_forward_cpu(s.pixels, s.valid, s.faces, h, w, 3.7, 1e-4, simd);
+      const auto out = kernels::soft_silhouette_forward_cpu(s.pixels, s.valid, s.faces, h, w, 3.7, 1e-4, {}, simd);
       // The scalar loops' std::exp against the lanes' polynomial: float32 round-off.
       EXPECT_LT((out[0] - scalar[0]).abs().max().item<float>(), 2e-6f);
       const torch::Tensor grad =
@@ -132,6 +133,46 @@ TEST(SoftSilhouette, EveryInstructionSetGivesTheSameSilhouette) {
         EXPECT_TRUE(torch::equal(out[0], first_lanes));
       }
     }
+  }
+}
+
+// Asking for some pixels only (as the tracker's debiased term does: where the hard render and
+// the mask disagree) gives those pixels' alpha and the gradient through them to the bit, in
+// every instruction set, while the faces that reach none of them are left out.
+TEST(SoftSilhouette, NeededPixelsAreExactAndTheOthersLeftOut) {
+  using kernels::Simd;
+  std::vector<Simd> sets = {Simd::kScalar, Simd::kSse2};
+  if (kernels::widest_simd() == Simd::kAvx2) sets.push_back(Simd::kAvx2);
+  for (auto [w, h] : {std::pair{96, 160}, std::pair{61, 50}}) {
+    const DenseScene s = dense_scene(w, h);
+    const torch::Tensor full = kernels::soft_silhouette_forward_cpu(s.pixels, s.valid, s.faces, h, w, 3.7, 1e-4)[0];
+    // A ring along the outline, and a few scattered pixels inside and outside.
+    torch::manual_seed(3);
+    const torch::Tensor needed = ((full > 0.05) & (full < 0.9999)) | (torch::rand_like(full) < 0.02);
+    ASSERT_GT(needed.sum().item<int64_t>(), 50);
+    ASSERT_LT(needed.to(torch::kFloat32).mean().item<float>(), 0.5f);
+    const torch::Tensor grad_alpha = torch::rand_like(full) * needed;
+    for (Simd simd : sets) {
+      SCOPED_TRACE(::testing::Message() << w << "x" << h << " instruction set " << static_cast<int>(simd));
+      const auto all = kernels::soft_silhouette_forward_cpu(s.pixels, s.valid, s.faces, h, w, 3.7, 1e-4, {}, simd);
+      const auto some = kernels::soft_silhouette_forward_cpu(s.pixels, s.valid, s.faces, h, w, 3.7, 1e-4, needed, simd);
+      EXPECT_TRUE(torch::equal(some[0], all[0] * needed));
+      EXPECT_TRUE(torch::equal(some[1], all[1] * needed));
+      const torch::Tensor grad_all =
+          kernels::soft_silhouette_backward_cpu(grad_alpha, all[1], s.pixels, s.valid, s.faces, 3.7, 1e-4, simd);
+      const torch::Tensor grad_some =
+          kernels::soft_silhouette_backward_cpu(grad_alpha, some[1], s.pixels, s.valid, s.faces, 3.7, 1e-4, simd);
+      ASSERT_GT(grad_all.norm().item<float>(), 0.0f);
+      EXPECT_TRUE(torch::equal(grad_some, grad_all));
+    }
+    // Through autograd: no gradient from the pixels left out.
+    torch::Tensor pix = s.pixels.clone().requires_grad_(true), pix_all = s.pixels.clone().requires_grad_(true);
+    const torch::Tensor weights = torch::rand_like(full);
+    (soft_silhouette_2d(pix, s.valid, s.faces, h, w, 3.7, 1e-4, needed) * weights).sum().backward();
+    (soft_silhouette_2d(pix_all, s.valid, s.faces, h, w, 3.7, 1e-4) * weights * needed).sum().backward();
+    EXPECT_TRUE(torch::equal(pix.grad(), pix_all.grad()));
+    EXPECT_THROW(soft_silhouette_2d(pix, s.valid, s.faces, h, w, 3.7, 1e-4, needed.to(torch::kFloat32)), Error);
+    EXPECT_THROW(soft_silhouette_2d(pix, s.valid, s.faces, h + 1, w, 3.7, 1e-4, needed), Error);
   }
 }
 
