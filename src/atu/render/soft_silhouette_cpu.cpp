@@ -58,7 +58,7 @@ inline Nearest<T> signed_distance(const Face2<T>& f, T px, T py) {
   return n;
 }
 
-// The 8 x 8 tiles of each image that hold a pixel the pass must visit.
+// The 8 x 8 tiles of each image that hold a pixel the pass must visit (no prefix: every tile).
 struct LiveTiles {
   static constexpr int kTile = 8;  // columns per tile; rows per tile = kBandRows
   int tiles_x = 0;
@@ -66,6 +66,7 @@ struct LiveTiles {
 
   // Whether band `band_index` of image b has a live tile among the columns [x0, x1].
   bool any(int64_t b, int band_index, int x0, int x1) const {
+    if (prefix.empty()) return true;
     const int32_t* row = prefix[static_cast<size_t>(b)].data() + static_cast<int64_t>(band_index) * (tiles_x + 1);
     return row[x1 / kTile + 1] > row[x0 / kTile];
   }
@@ -311,11 +312,13 @@ std::vector<torch::Tensor> soft_silhouette_forward_cpu(const torch::Tensor& pixe
   const int64_t batch = pixels.size(0);
   // A pixel left out starts saturated (keep 0): the span loops pass over it, the backward too.
   torch::Tensor keep = needed.defined() ? needed.to(pixels.scalar_type()) : torch::ones({batch, height, width}, pixels.options());
-  const bool* wanted = needed.defined() ? needed.data_ptr<bool>() : nullptr;
   const int64_t image = static_cast<int64_t>(height) * width;
-  const LiveTiles live = live_tiles(batch, height, width, [&](int64_t b, int y, int x) {
-    return wanted == nullptr || wanted[b * image + static_cast<int64_t>(y) * width + x];
-  });
+  LiveTiles live;
+  if (needed.defined()) {
+    const bool* wanted = needed.data_ptr<bool>();
+    live = live_tiles(batch, height, width,
+                      [&](int64_t b, int y, int x) { return wanted[b * image + static_cast<int64_t>(y) * width + x]; });
+  }
   AT_DISPATCH_FLOATING_TYPES(pixels.scalar_type(), "soft_silhouette_forward_cpu", [&] {
     using T = scalar_t;
     const T band2 = band_squared<T>(sigma, epsilon);
