@@ -680,7 +680,7 @@ TEST(Cli, BenchTrackingRunsATinySequenceAndSavesItsTracks) {
   // The iteration counts: the per-frame methods' own, whatever --iterations says.
   EXPECT_EQ(j["iterations"]["atu"], 3);
   EXPECT_EQ(j["iterations"]["per_frame"], 12800);
-  EXPECT_EQ(j["iterations"]["atu_refine"], 0);  // no per-frame refinement unless asked
+  EXPECT_EQ(j["iterations"]["atu_refine"], 3);  // the per-frame refinement: as many as --iterations
   EXPECT_NE(r.err.find("the prior given for model 'makehuman' is not used"), std::string::npos) << r.err;
   // That prior trained on the sequence's 5 s (frames 30..179 of the clip's first 80%): said.
   EXPECT_EQ(j["sequences"][0]["prior_frames_seen"], 150);
@@ -712,8 +712,9 @@ TEST(Cli, BenchTrackingRunsATinySequenceAndSavesItsTracks) {
     // How long the fit returned ran, and whether it stopped early.
     EXPECT_GE(m["per_sequence"][0]["iterations"].get<int>(), 3) << method;
     EXPECT_TRUE(m["per_sequence"][0]["converged"].is_boolean()) << method;
-    EXPECT_EQ(m["per_sequence"][0]["refine_iterations"], 0) << method;
-    EXPECT_EQ(m["per_sequence"][0]["refine_iterations_rejected"], 0) << method;
+    // The refinement's 3, kept or not.
+    EXPECT_EQ(m["per_sequence"][0]["refine_iterations"].get<int>() + m["per_sequence"][0]["refine_iterations_rejected"].get<int>(),
+              3) << method;
   }
   const io::NpzArchive saved = io::read_npz(dir / "tracks" / "tiny_atu.npz");
   EXPECT_EQ(saved.at("joints").shape, (std::vector<int64_t>{4, 24, 3}));

@@ -32,7 +32,7 @@ void add_tracker_options(CLI::App* sub, fit::TrackerOptions& t) {
   sub->add_option("--per-frame-lr", t.per_frame_learning_rate, "Learning rate of per-frame parameters and offsets")->capture_default_str();
   sub->add_option("--lr-end", t.learning_rate_end, "Learning rates fall along a cosine to this fraction at the last iteration (1: constant)")->check(CLI::Range(0.0, 1.0))->capture_default_str();
   sub->add_option("--average-tail", t.average_tail, "Return the trajectory's parameters averaged over this last fraction of the full fit's iterations (0: the last iterate)")->check(CLI::Range(0.0, 1.0))->capture_default_str();
-  sub->add_option("--refine-iterations", t.refine_iterations, "After the MLPs' fit, fit per-frame parameters from their trajectory for at most this many more iterations, every term kept (0: none)")->check(CLI::Range(0, 100000))->capture_default_str();
+  sub->add_option("--refine-iterations", t.refine_iterations, "After the MLPs' fit, fit per-frame parameters from their trajectory for at most this many more iterations, every term kept (-1, the default: as many as --iterations; 0: none)")->check(CLI::Range(-1, 100000))->capture_default_str();
   sub->add_option("--refine-lr", t.refine_learning_rate, "Learning rate of the per-frame refinement (--per-frame-lr is the per-frame baselines')")->check(CLI::NonNegativeNumber)->capture_default_str();
   sub->add_option("--mlp-hidden", t.trajectory.hidden, "Hidden units of each trajectory MLP layer (the paper: 128)")->check(CLI::Range(8, 2048))->capture_default_str();
   sub->add_option("--mlp-layers", t.trajectory.layers, "Linear layers per trajectory MLP (the paper: 4)")->check(CLI::Range(2, 16))->capture_default_str();
@@ -229,7 +229,7 @@ void add_track_commands(CLI::App& app, Commands& commands) {
       nlohmann::json j = r.to_json();
       j["priors"] = prior_json;  // which prior served which model ("*": every model without its own)
       j["machine"] = machine_json();
-      j["iterations"] = {{"atu", b->bench.tracker.iterations}, {"atu_refine", b->bench.tracker.refine_iterations},
+      j["iterations"] = {{"atu", b->bench.tracker.iterations}, {"atu_refine", fit::refine_iterations_of(b->bench.tracker)},
                          {"per_frame", eval::method_options("per_frame", b->bench.tracker, b->bench.per_frame_iterations).iterations}};
       emit_json(j.dump(2), b->json);
     }

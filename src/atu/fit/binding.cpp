@@ -5,10 +5,13 @@
 #include <cmath>
 #include <deque>
 
+#include <ATen/Parallel.h>
+
 #include "atu/core/error.h"
 #include "atu/core/log.h"
 #include "atu/geometry/closest_point.h"
 #include "atu/geometry/triangle_mesh.h"
+#include "atu/render/vertex_normals.h"
 
 namespace atu::fit {
 namespace {
@@ -134,21 +137,162 @@ Binding bind_mesh(const MatX3f& mesh_vertices, const MatX3i& mesh_faces, const M
   return b;
 }
 
-torch::Tensor apply_binding(const Binding& binding, const torch::Tensor& body_vertices, const MatX3i& body_faces) {
-  const int64_t V = static_cast<int64_t>(binding.face.size());
-  std::vector<int64_t> corner(static_cast<size_t>(V) * 3);
-  for (int64_t v = 0; v < V; ++v) {
-    for (int k = 0; k < 3; ++k) corner[v * 3 + k] = body_faces(binding.face[v], k);
+namespace kernels {
+namespace {
+
+constexpr double kMinNormal = 1e-12;  // the reference's clamp_min on the face normal's length
+
+// The face's corners a, b, c of image b's body, its edges and its normal n = (b - a) x (c - a).
+template <typename T>
+struct BoundFace {
+  const T* corner[3];
+  T e1[3], e2[3], n[3], length;
+  BoundFace(const T* body, const int64_t* corners) {
+    for (int k = 0; k < 3; ++k) corner[k] = body + corners[k] * 3;
+    for (int k = 0; k < 3; ++k) {
+      e1[k] = corner[1][k] - corner[0][k];
+      e2[k] = corner[2][k] - corner[0][k];
+    }
+    render::kernels::cross3(e1, e2, n);
+    length = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
   }
-  const torch::Tensor idx = torch::tensor(corner, torch::kInt64);
-  const torch::Tensor tri = body_vertices.index_select(1, idx).view({body_vertices.size(0), V, 3, 3});  // (B,V,corner,xyz)
-  const torch::Tensor gamma =
-      torch::from_blob(const_cast<float*>(binding.barycentric.data()), {V, 3}, torch::kFloat32).clone().to(body_vertices.options());
-  const torch::Tensor offset = torch::from_blob(const_cast<float*>(binding.offset.data()), {V}, torch::kFloat32).clone().to(body_vertices.options());
-  const torch::Tensor a = tri.select(2, 0), b = tri.select(2, 1), c = tri.select(2, 2);
-  const torch::Tensor n = torch::cross(b - a, c - a, -1);
-  const torch::Tensor unit = n / n.norm(2, -1, true).clamp_min(1e-12);
-  return (tri * gamma.view({1, V, 3, 1})).sum(2) + unit * offset.view({1, V, 1});
+};
+
+}  // namespace
+
+torch::Tensor apply_binding_forward_cpu(const torch::Tensor& body_vertices, const torch::Tensor& corners,
+                                        const torch::Tensor& gamma, const torch::Tensor& offset) {
+  const int64_t B = body_vertices.size(0), Vb = body_vertices.size(1), V = corners.size(0);
+  torch::Tensor out = torch::empty({B, V, 3}, body_vertices.options());
+  AT_DISPATCH_FLOATING_TYPES(body_vertices.scalar_type(), "apply_binding_forward_cpu", [&] {
+    using T = scalar_t;
+    const T* body = body_vertices.data_ptr<T>();
+    const int64_t* cs = corners.data_ptr<int64_t>();
+    const T* gm = gamma.data_ptr<T>();
+    const T* d = offset.data_ptr<T>();
+    T* o = out.data_ptr<T>();
+    at::parallel_for(0, B * V, 2048, [&](int64_t i0, int64_t i1) {
+      for (int64_t i = i0; i < i1; ++i) {
+        const int64_t b = i / V, v = i % V;
+        const BoundFace<T> f(body + b * Vb * 3, cs + v * 3);
+        const T length = std::max<T>(f.length, static_cast<T>(kMinNormal));
+        const T* g = gm + v * 3;
+        for (int k = 0; k < 3; ++k) {
+          o[i * 3 + k] = g[0] * f.corner[0][k] + g[1] * f.corner[1][k] + g[2] * f.corner[2][k] + f.n[k] / length * d[v];
+        }
+      }
+    });
+  });
+  return out;
+}
+
+torch::Tensor apply_binding_backward_cpu(const torch::Tensor& grad, const torch::Tensor& body_vertices,
+                                         const torch::Tensor& corners, const torch::Tensor& gamma, const torch::Tensor& offset) {
+  const int64_t B = body_vertices.size(0), Vb = body_vertices.size(1), V = corners.size(0);
+  torch::Tensor grad_body = torch::zeros_like(body_vertices);
+  AT_DISPATCH_FLOATING_TYPES(body_vertices.scalar_type(), "apply_binding_backward_cpu", [&] {
+    using T = scalar_t;
+    const T* body = body_vertices.data_ptr<T>();
+    const T* gr = grad.data_ptr<T>();
+    const int64_t* cs = corners.data_ptr<int64_t>();
+    const T* gm = gamma.data_ptr<T>();
+    const T* d = offset.data_ptr<T>();
+    T* gb_all = grad_body.data_ptr<T>();
+    // Vertices of one image share body vertices: the work is split over images.
+    at::parallel_for(0, B, 1, [&](int64_t b0, int64_t b1) {
+      for (int64_t b = b0; b < b1; ++b) {
+        T* gb = gb_all + b * Vb * 3;
+        for (int64_t v = 0; v < V; ++v) {
+          const int64_t* c = cs + v * 3;
+          const BoundFace<T> f(body + b * Vb * 3, c);
+          const T* g = gr + (b * V + v) * 3;
+          const T* w = gm + v * 3;
+          for (int corner = 0; corner < 3; ++corner) {
+            T* q = gb + c[corner] * 3;
+            for (int k = 0; k < 3; ++k) q[k] += w[corner] * g[k];
+          }
+          // Through the unit normal u = n / |n| (n / 1e-12 below the clamp), times the offset.
+          T gn[3];
+          render::kernels::unit_vector_backward(f.n, g, d[v], static_cast<T>(kMinNormal), gn);
+          T g1[3], g2[3];
+          render::kernels::cross3(f.e2, gn, g1);  // dL/de1
+          render::kernels::cross3(gn, f.e1, g2);  // dL/de2
+          T* qa = gb + c[0] * 3;
+          T* qb = gb + c[1] * 3;
+          T* qc = gb + c[2] * 3;
+          for (int k = 0; k < 3; ++k) {
+            qb[k] += g1[k];
+            qc[k] += g2[k];
+            qa[k] -= g1[k] + g2[k];
+          }
+        }
+      }
+    });
+  });
+  return grad_body;
+}
+
+}  // namespace kernels
+
+namespace {
+
+using torch::autograd::AutogradContext;
+using torch::autograd::tensor_list;
+
+class ApplyBindingFunction : public torch::autograd::Function<ApplyBindingFunction> {
+ public:
+  static torch::Tensor forward(AutogradContext* ctx, const torch::Tensor& body_vertices, const torch::Tensor& corners,
+                               const torch::Tensor& gamma, const torch::Tensor& offset) {
+    ctx->save_for_backward({body_vertices, corners, gamma, offset});
+    return kernels::apply_binding_forward_cpu(body_vertices, corners, gamma, offset);
+  }
+
+  static tensor_list backward(AutogradContext* ctx, tensor_list grad_outputs) {
+    const auto s = ctx->get_saved_variables();
+    return {kernels::apply_binding_backward_cpu(grad_outputs[0].contiguous(), s[0], s[1], s[2], s[3]), torch::Tensor(),
+            torch::Tensor(), torch::Tensor()};
+  }
+};
+
+}  // namespace
+
+BindingTensors binding_tensors(const Binding& binding, const MatX3i& body_faces, torch::ScalarType dtype) {
+  const int64_t V = static_cast<int64_t>(binding.face.size());
+  if (binding.barycentric.rows() != V || static_cast<int64_t>(binding.offset.size()) != V) {
+    fail(ErrorCode::kBadValue, "binding", "", "the binding has {} faces, {} barycentrics and {} offsets", V,
+         binding.barycentric.rows(), binding.offset.size());
+  }
+  BindingTensors t;
+  t.corners = torch::empty({V, 3}, torch::kInt64);
+  auto c = t.corners.accessor<int64_t, 2>();
+  for (int64_t v = 0; v < V; ++v) {
+    const int f = binding.face[v];
+    if (f < 0 || f >= body_faces.rows()) {
+      fail(ErrorCode::kBadValue, "binding", "", "vertex {} is bound to face {}, the body has {}", v, f, body_faces.rows());
+    }
+    for (int k = 0; k < 3; ++k) c[v][k] = body_faces(f, k);
+  }
+  t.gamma = torch::from_blob(const_cast<float*>(binding.barycentric.data()), {V, 3}, torch::kFloat32).to(dtype, false, true);
+  t.offset = torch::from_blob(const_cast<float*>(binding.offset.data()), {V}, torch::kFloat32).to(dtype, false, true);
+  return t;
+}
+
+torch::Tensor apply_binding(const BindingTensors& binding, const torch::Tensor& body_vertices) {
+  if (body_vertices.dim() != 3 || body_vertices.size(2) != 3 || !body_vertices.is_floating_point()) {
+    fail(ErrorCode::kBadValue, "binding", "", "body vertices must be (B,V,3) float32 or float64, not {}",
+         c10::str(body_vertices.sizes()));
+  }
+  if (body_vertices.is_cuda()) fail(ErrorCode::kUnsupported, "binding", "", "this build has no CUDA kernel for the binding");
+  if (binding.corners.numel() > 0 && binding.corners.max().item<int64_t>() >= body_vertices.size(1)) {
+    fail(ErrorCode::kBadValue, "binding", "", "the binding's faces index past the body's {} vertices", body_vertices.size(1));
+  }
+  const torch::ScalarType dtype = body_vertices.scalar_type();
+  return ApplyBindingFunction::apply(body_vertices.contiguous(), binding.corners, binding.gamma.to(dtype),
+                                     binding.offset.to(dtype));
+}
+
+torch::Tensor apply_binding(const Binding& binding, const torch::Tensor& body_vertices, const MatX3i& body_faces) {
+  return apply_binding(binding_tensors(binding, body_faces, body_vertices.scalar_type()), body_vertices);
 }
 
 MatX3f apply_binding(const Binding& binding, const MatX3f& body_vertices, const MatX3i& body_faces) {

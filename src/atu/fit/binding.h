@@ -34,9 +34,29 @@ struct Binding {
 Binding bind_mesh(const MatX3f& mesh_vertices, const MatX3i& mesh_faces, const MatX3f& body_vertices,
                   const MatX3i& body_faces, const BindingOptions& options = {});
 
-// The bound mesh for posed body vertices. body_vertices (B,Vb,3) float32 -> (B,V,3);
-// differentiable in the body vertices (the tracker optimises through it).
+// The binding as tensors, made once for the many calls of a fit: corners (V,3) int64, the body
+// vertices of each vertex's face; gamma (V,3) and offset (V) of the given dtype.
+struct BindingTensors {
+  torch::Tensor corners, gamma, offset;
+};
+BindingTensors binding_tensors(const Binding& binding, const MatX3i& body_faces, torch::ScalarType dtype = torch::kFloat32);
+
+// The bound mesh for posed body vertices. body_vertices (B,Vb,3) float32 or float64 ->
+// (B,V,3); differentiable in the body vertices (the tracker optimises through it). A
+// hand-written autograd function: the libtorch expression of the same sum (a gather of the
+// faces' corners, a cross product, a norm and their backward passes) ran on one thread and cost
+// 17 ms a step for 8 frames of 15k vertices; the test holds that expression as its reference.
+torch::Tensor apply_binding(const BindingTensors& binding, const torch::Tensor& body_vertices);
 torch::Tensor apply_binding(const Binding& binding, const torch::Tensor& body_vertices, const MatX3i& body_faces);
 MatX3f apply_binding(const Binding& binding, const MatX3f& body_vertices, const MatX3i& body_faces);
+
+namespace kernels {
+// body_vertices (B,Vb,3); corners (V,3) int64; gamma (V,3) and offset (V) of the body's dtype.
+torch::Tensor apply_binding_forward_cpu(const torch::Tensor& body_vertices, const torch::Tensor& corners,
+                                        const torch::Tensor& gamma, const torch::Tensor& offset);
+// grad (B,V,3) of the bound mesh -> the body vertices' gradient (B,Vb,3).
+torch::Tensor apply_binding_backward_cpu(const torch::Tensor& grad, const torch::Tensor& body_vertices,
+                                         const torch::Tensor& corners, const torch::Tensor& gamma, const torch::Tensor& offset);
+}  // namespace kernels
 
 }  // namespace atu::fit

@@ -1,6 +1,9 @@
 #include "atu/fit/shading_term.h"
 
+#include <ATen/Parallel.h>
+
 #include <algorithm>
+#include <cstdint>
 #include <cmath>
 #include <vector>
 
@@ -9,16 +12,45 @@
 #include "atu/core/error.h"
 #include "atu/render/interpolate.h"
 #include "atu/render/project.h"
+#include "atu/render/vertex_normals.h"
 
 namespace atu::fit {
-torch::Tensor vertex_normals(const torch::Tensor& vertices, const torch::Tensor& faces) {
-  const torch::Tensor i0 = faces.select(1, 0), i1 = faces.select(1, 1), i2 = faces.select(1, 2);
-  const torch::Tensor v0 = vertices.index_select(1, i0), v1 = vertices.index_select(1, i1), v2 = vertices.index_select(1, i2);
-  const torch::Tensor face_normals = torch::cross(v1 - v0, v2 - v0, -1);  // (B,F,3), length = twice the area
-  torch::Tensor n = torch::zeros_like(vertices);
-  n = n.index_add(1, i0, face_normals).index_add(1, i1, face_normals).index_add(1, i2, face_normals);
-  return n / n.norm(2, -1, true).clamp_min(1e-12);
+namespace {
+
+// Which side of its face each covered pixel sees, as render_shaded decides it: -1 where the
+// face normal points away from the camera (the dot product of the normal with the ray to its
+// first corner is positive), 1 elsewhere and on empty pixels. in_cam (B,V,3) camera-space
+// vertices, faces (F,3) int64, face_id (B,h,w) int64 (-1: empty). No gradient. A loop rather
+// than libtorch's gathers and cross product: it runs at every step of the tracker.
+torch::Tensor pixel_sides(const torch::Tensor& in_cam, const torch::Tensor& faces, const torch::Tensor& face_id) {
+  const torch::Tensor v = in_cam.to(torch::kFloat32).contiguous();
+  const int64_t B = v.size(0), V = v.size(1), F = faces.size(0), pixels = face_id.size(1) * face_id.size(2);
+  std::vector<float> face_side(static_cast<size_t>(B * F));
+  const float* vert = v.data_ptr<float>();
+  const int64_t* face = faces.data_ptr<int64_t>();
+  at::parallel_for(0, B * F, 4096, [&](int64_t i0, int64_t i1) {
+    for (int64_t i = i0; i < i1; ++i) {
+      const float* vb = vert + (i / F) * V * 3;
+      const int64_t* c = face + (i % F) * 3;
+      const float* p0 = vb + c[0] * 3;
+      const float* p1 = vb + c[1] * 3;
+      const float* p2 = vb + c[2] * 3;
+      const float a[3] = {p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]};
+      const float b[3] = {p2[0] - p0[0], p2[1] - p0[1], p2[2] - p0[2]};
+      const float n[3] = {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+      face_side[i] = n[0] * p0[0] + n[1] * p0[1] + n[2] * p0[2] > 0 ? -1.0f : 1.0f;
+    }
+  });
+  torch::Tensor side = torch::empty(face_id.sizes(), torch::kFloat32);
+  const int64_t* id = face_id.data_ptr<int64_t>();
+  float* out = side.data_ptr<float>();
+  at::parallel_for(0, B * pixels, 16384, [&](int64_t i0, int64_t i1) {
+    for (int64_t i = i0; i < i1; ++i) out[i] = id[i] >= 0 ? face_side[(i / pixels) * F + id[i]] : 1.0f;
+  });
+  return side.to(in_cam.scalar_type());
 }
+
+}  // namespace
 
 LambertRender render_lambert(const torch::Tensor& vertices, const torch::Tensor& faces, const render::Camera& camera,
                              int height, int width, const ShadingTermOptions& options,
@@ -27,7 +59,7 @@ LambertRender render_lambert(const torch::Tensor& vertices, const torch::Tensor&
   const torch::Tensor R = render::cam_from_world_rotations({camera}, 1, vertices.options())[0];  // (3,3)
   const torch::Tensor t = torch::tensor({camera.cam_from_world_translation.x(), camera.cam_from_world_translation.y(),
                                          camera.cam_from_world_translation.z()}).to(vertices.scalar_type());
-  const torch::Tensor normals_in_cam = torch::matmul(vertex_normals(vertices, faces), R.t());  // (B,V,3)
+  const torch::Tensor normals_in_cam = torch::matmul(render::vertex_normals(vertices, faces), R.t());  // (B,V,3)
   const torch::Tensor in_cam = torch::matmul(vertices.detach(), R.t()) + t;  // (B,V,3), no gradient
   // The weight and the depth ride along as further channels, without gradient.
   const bool weighted = vertex_weight.defined();
@@ -39,18 +71,7 @@ LambertRender render_lambert(const torch::Tensor& vertices, const torch::Tensor&
   if (occluding) channels.push_back(in_cam.slice(-1, 2, 3));  // camera-space depth
   const torch::Tensor attributes = channels.size() == 1 ? normals_in_cam : torch::cat(channels, -1);
   const render::Interpolated r = render::interpolate(vertices, faces, {camera}, height, width, attributes);
-  // Which side of each face the camera sees, as render_shaded decides it: the face normal
-  // against the viewing ray to a corner.
-  torch::Tensor side;
-  {
-    torch::NoGradGuard no_grad;
-    const torch::Tensor p0 = in_cam.index_select(1, faces.select(1, 0));
-    const torch::Tensor fn = torch::cross(in_cam.index_select(1, faces.select(1, 1)) - p0,
-                                          in_cam.index_select(1, faces.select(1, 2)) - p0, -1);
-    const torch::Tensor face_side = torch::where((fn * p0).sum(-1) > 0, -1.0, 1.0).to(vertices.scalar_type());  // (B,F)
-    const int64_t B = vertices.size(0);
-    side = face_side.gather(1, r.face_id.clamp_min(0).view({B, -1})).view({B, height, width});
-  }
+  const torch::Tensor side = pixel_sides(in_cam, faces.contiguous(), r.face_id);  // (B,h,w)
   const Eigen::Vector3f l = shade.light_in_cam.normalized();
   const torch::Tensor light = torch::tensor({l.x(), l.y(), l.z()}).to(vertices.scalar_type());
   const torch::Tensor n = channels.size() == 1 ? r.image : r.image.slice(-1, 0, 3);  // (B,h,w,3)
@@ -74,26 +95,57 @@ torch::Tensor occlusion_edge_weight(const torch::Tensor& depth, const torch::Ten
     fail(ErrorCode::kBadValue, "tracking", "", "the shading term's occlusion margin must be >= 0 and its depth step > 0, not {} and {}",
          margin, step);
   }
-  torch::NoGradGuard no_grad;
-  const torch::Tensor d = depth.to(torch::kFloat32);
-  const torch::Tensor c = covered.to(torch::kBool);
-  // A 4-neighbour pair, both covered, whose depths differ by more than step marks both pixels.
-  const auto step_between = [&](int64_t dim) {
-    const int64_t n = d.size(dim);
-    const torch::Tensor a = d.narrow(dim, 0, n - 1), b = d.narrow(dim, 1, n - 1);
-    return c.narrow(dim, 0, n - 1) & c.narrow(dim, 1, n - 1) & ((a - b).abs() > step);
-  };
-  torch::Tensor edge = torch::zeros_like(c);
-  for (const int64_t dim : {1, 2}) {
-    const torch::Tensor pair = step_between(dim);
-    const int64_t n = d.size(dim);
-    edge.narrow(dim, 0, n - 1).logical_or_(pair);
-    edge.narrow(dim, 1, n - 1).logical_or_(pair);
+  // Loops rather than libtorch's shifted comparisons and max pool (which cost 7 ms a step for
+  // 8 frames at 192x320): the map is a bool image and the square's max is separable.
+  if (depth.dim() != 3 || depth.sizes() != covered.sizes()) {
+    fail(ErrorCode::kBadValue, "tracking", "", "the occlusion edges need depth and coverage of one (B,h,w) shape, not {} and {}",
+         c10::str(depth.sizes()), c10::str(covered.sizes()));
   }
+  const torch::Tensor d = depth.detach().to(torch::kFloat32).contiguous();
+  const torch::Tensor c = covered.to(torch::kBool).contiguous();
+  const int64_t B = d.size(0), h = d.size(1), w = d.size(2);
+  const float threshold = static_cast<float>(step);  // as a float tensor compared with a scalar does
+  const float* dp = d.data_ptr<float>();
+  const bool* cp = c.data_ptr<bool>();
+  std::vector<uint8_t> edge(static_cast<size_t>(B * h * w), 0);
+  const auto mark = [&](int64_t i, int64_t j) {
+    if (cp[i] && cp[j] && std::abs(dp[i] - dp[j]) > threshold) edge[i] = edge[j] = 1;
+  };
+  at::parallel_for(0, B, 1, [&](int64_t b0, int64_t b1) {
+    for (int64_t b = b0; b < b1; ++b) {
+      for (int64_t y = 0; y < h; ++y) {
+        for (int64_t x = 0; x < w; ++x) {
+          const int64_t i = (b * h + y) * w + x;
+          if (y + 1 < h) mark(i, i + w);
+          if (x + 1 < w) mark(i, i + 1);
+        }
+      }
+    }
+  });
   const int64_t r = static_cast<int64_t>(margin);
-  torch::Tensor near_edge = edge.to(torch::kFloat32);
-  if (r > 0) near_edge = torch::max_pool2d(near_edge.unsqueeze(1), {2 * r + 1, 2 * r + 1}, {1, 1}, {r, r}).squeeze(1);
-  return (1 - near_edge).to(depth.scalar_type());
+  torch::Tensor weight = torch::empty({B, h, w}, torch::kFloat32);
+  float* out = weight.data_ptr<float>();
+  at::parallel_for(0, B, 1, [&](int64_t b0, int64_t b1) {
+    std::vector<uint8_t> rows(static_cast<size_t>(h * w));  // the rows' dilation
+    for (int64_t b = b0; b < b1; ++b) {
+      const uint8_t* e = edge.data() + b * h * w;
+      for (int64_t y = 0; y < h; ++y) {
+        for (int64_t x = 0; x < w; ++x) {
+          uint8_t any = 0;
+          for (int64_t k = std::max<int64_t>(0, x - r); k <= std::min(w - 1, x + r) && !any; ++k) any = e[y * w + k];
+          rows[y * w + x] = any;
+        }
+      }
+      for (int64_t y = 0; y < h; ++y) {
+        for (int64_t x = 0; x < w; ++x) {
+          uint8_t any = 0;
+          for (int64_t k = std::max<int64_t>(0, y - r); k <= std::min(h - 1, y + r) && !any; ++k) any = rows[k * w + x];
+          out[(b * h + y) * w + x] = any ? 0.0f : 1.0f;
+        }
+      }
+    }
+  });
+  return weight.to(depth.scalar_type());
 }
 
 torch::Tensor shading_loss(const torch::Tensor& vertices, const torch::Tensor& faces, const render::Camera& camera,

@@ -36,9 +36,6 @@ struct ShadingTermOptions {
                                  // units: body heights)
 };
 
-// Area-weighted unit vertex normals (B,V,3) of vertices (B,V,3) float32, faces (F,3) int64.
-torch::Tensor vertex_normals(const torch::Tensor& vertices, const torch::Tensor& faces);
-
 struct LambertRender {
   torch::Tensor intensity;  // (B,h,w) grey in [0,1], 0 where empty
   torch::Tensor mask;       // (B,h,w) bool: covered pixels (render::render_mask's, from the same rasterizer)

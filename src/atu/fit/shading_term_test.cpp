@@ -10,6 +10,7 @@
 #include "atu/fit/finite_differences_testing.h"
 #include "atu/geometry/primitives.h"
 #include "atu/render/shade.h"
+#include "atu/render/vertex_normals.h"
 
 namespace atu::fit {
 namespace {
@@ -70,7 +71,7 @@ ShadedBox shaded_box() {
 TEST(ShadingTerm, VertexNormalsOfASpherePointOutwards) {
   const geometry::TriangleMesh sphere = geometry::make_uv_sphere(Eigen::Vector3f(0.1f, 0.2f, 0.3f), 0.5f, 12, 16);
   const torch::Tensor v = tensor_of(sphere.vertices);
-  const torch::Tensor n = vertex_normals(v, faces_of(sphere.faces))[0];
+  const torch::Tensor n = render::vertex_normals(v, faces_of(sphere.faces))[0];
   const torch::Tensor radial = (v[0] - torch::tensor({0.1f, 0.2f, 0.3f})) / 0.5;
   EXPECT_LT((n.norm(2, -1) - 1).abs().max().item<double>(), 1e-5);
   EXPECT_GT((n * radial).sum(-1).min().item<double>(), 0.97);
@@ -182,6 +183,40 @@ TEST(ShadingTerm, OcclusionEdgesAreTheDepthStepsBetweenCoveredPixels) {
   EXPECT_EQ(occlusion_edge_weight(depth, covered, 0, 0.005).slice(1, 1).max().item<double>(), 0.0);
   EXPECT_THROW(occlusion_edge_weight(depth, covered, -1, 0.05), Error);
   EXPECT_THROW(occlusion_edge_weight(depth, covered, 1, 0), Error);
+}
+
+// The slow reference: libtorch's shifted comparisons and max pool (what the tracker ran
+// before the loops).
+torch::Tensor reference_edge_weight(const torch::Tensor& depth, const torch::Tensor& covered, double margin, double step) {
+  const torch::Tensor d = depth.to(torch::kFloat32);
+  const torch::Tensor c = covered.to(torch::kBool);
+  torch::Tensor edge = torch::zeros_like(c);
+  for (const int64_t dim : {1, 2}) {
+    const int64_t n = d.size(dim);
+    const torch::Tensor pair = c.narrow(dim, 0, n - 1) & c.narrow(dim, 1, n - 1) &
+                               ((d.narrow(dim, 0, n - 1) - d.narrow(dim, 1, n - 1)).abs() > step);
+    edge.narrow(dim, 0, n - 1).logical_or_(pair);
+    edge.narrow(dim, 1, n - 1).logical_or_(pair);
+  }
+  const int64_t r = static_cast<int64_t>(margin);
+  torch::Tensor near_edge = edge.to(torch::kFloat32);
+  if (r > 0) near_edge = torch::max_pool2d(near_edge.unsqueeze(1), {2 * r + 1, 2 * r + 1}, {1, 1}, {r, r}).squeeze(1);
+  return 1 - near_edge;
+}
+
+TEST(ShadingTerm, OcclusionEdgesMatchTheLibtorchReference) {
+  torch::manual_seed(3);
+  // Random depth steps on a non-square batch, a third of it empty; margins 0 to 3.
+  const torch::Tensor depth = torch::rand({3, 17, 29}) + (torch::rand({3, 17, 29}) > 0.9).to(torch::kFloat32);
+  const torch::Tensor covered = torch::rand({3, 17, 29}) > 0.33;
+  for (const double margin : {0.0, 1.0, 2.5, 3.0}) {
+    for (const double step : {0.05, 0.9}) {
+      EXPECT_TRUE(torch::equal(occlusion_edge_weight(depth, covered, margin, step),
+                               reference_edge_weight(depth, covered, margin, step)))
+          << margin << " " << step;
+    }
+  }
+  EXPECT_THROW(occlusion_edge_weight(depth, covered.slice(1, 1), 1, 0.05), Error);
 }
 
 // A small box in front of a large one: the render's weight is 0 around the small box's outline

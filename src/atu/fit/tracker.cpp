@@ -81,7 +81,8 @@ class Deformer {
  public:
   Deformer(const body::BodyModel& model, const Registration& r, const Binding& binding, Trajectory trajectory,
            torch::Tensor offsets, bool pin_first_frame)
-      : model_(model), binding_(binding), trajectory_(std::move(trajectory)), offsets_(std::move(offsets)),
+      : model_(model), binding_(binding_tensors(binding, model.data().faces)), trajectory_(std::move(trajectory)),
+        offsets_(std::move(offsets)),
         pin_first_frame_(pin_first_frame) {
     betas_ = r.betas.view({1, -1}).to(torch::kFloat32);
     pose0_ = r.pose.to(torch::kFloat32).unsqueeze(0);
@@ -112,7 +113,7 @@ class Deformer {
     }
     s.body = model_.forward(betas_.expand({B, -1}), s.pose, s.rotation, s.translation, torch::full({B}, scale_));
     s.points = model_.keypoints_of(s.body);
-    s.mesh = apply_binding(binding_, s.body.vertices, model_.data().faces);
+    s.mesh = apply_binding(binding_, s.body.vertices);
     if (offsets_.defined()) {
       torch::Tensor delta = offsets_.index_select(0, frames);
       if (pin_first_frame_) delta = delta * (frames != 0).to(delta.scalar_type()).view({B, 1, 1});
@@ -124,7 +125,7 @@ class Deformer {
 
  private:
   const body::BodyModel& model_;
-  const Binding& binding_;
+  BindingTensors binding_;
   Trajectory trajectory_;
   torch::Tensor offsets_;
   bool pin_first_frame_ = true;
@@ -960,7 +961,7 @@ TrackingResult fit_trajectory(const body::BodyModel& model, const Registration& 
 TrackerOptions refinement_options(const TrackerOptions& o, const TrackingResult& mlps, int steps_taken) {
   TrackerOptions r = o;
   r.trajectory.kind = TrajectoryKind::kPerFrame;
-  r.iterations = o.refine_iterations;
+  r.iterations = refine_iterations_of(o);
   r.per_frame_learning_rate = o.refine_learning_rate;
   r.refine_iterations = 0;
   r.warmup_epochs = 0;
@@ -979,18 +980,23 @@ double poor_share(const LandmarkFit& fit) {
 
 }  // namespace
 
+int refine_iterations_of(const TrackerOptions& o) {
+  return o.refine_iterations < 0 ? o.iterations : o.refine_iterations;
+}
+
 TrackingResult track(const body::BodyModel& model, const Registration& registration, const Binding& binding,
                      const MatX3f& mesh_vertices, const MatX3i& mesh_faces, const TrackingObservations& obs,
                      const body::PosePrior* prior, const TrackerOptions& o, const FeatureTerm& features) {
   check_inputs(model, binding, mesh_vertices, obs);
-  const bool refine = o.refine_iterations > 0 && o.trajectory.kind == TrajectoryKind::kMlp;
+  const bool refine = refine_iterations_of(o) > 0 && o.trajectory.kind == TrajectoryKind::kMlp;
   TrajectoryOutput mlp_residuals;
   StageIo mlp_io;
   mlp_io.raw = refine ? &mlp_residuals : nullptr;
   TrackingResult mlps = fit_trajectory(model, registration, binding, mesh_vertices, mesh_faces, obs, prior, o, features, mlp_io);
   if (!refine || mlps.interrupted) return mlps;
 
-  spdlog::info("tracking: refining per-frame parameters from the MLPs' trajectory ({} iterations at most)", o.refine_iterations);
+  spdlog::info("tracking: refining per-frame parameters from the MLPs' trajectory ({} iterations at most)",
+               refine_iterations_of(o));
   StageIo refine_io;
   refine_io.initial = &mlp_residuals;
   refine_io.progress_label = "refining";

@@ -96,18 +96,18 @@ struct TrackerOptions {
   // the walk's and the jump's MPJPE 0.5 mm up (docs/tracking-history.md): the fit still improves
   // over that quarter, so the mean carries older, worse iterates.
   double average_tail = 0.0;
-  // After the MLPs' fit, a per-frame refinement (not in the paper; 0: none): per-frame
-  // parameters start at the MLPs' trajectory (before the output filter) and are fitted for this
-  // many more iterations at refine_learning_rate with every term kept (the temporal ones
-  // included), its own cosine schedule and convergence rule, no warm-up; the output filter then
-  // applies as without it. A frame's own parameters follow a quick motion that the MLPs' shared
-  // weights hold back, and fitted from the registration to convergence they track the benchmark
-  // better than the MLPs do, but need 5x the iterations to get there; from the MLPs' trajectory
-  // they start close. 2400 took the benchmark's mean MPJPE from 0.0499 to 0.0453 m at seed 0,
-  // every sequence better (at seed 1 the walk too), at 80% more tracking time (the walk alone on
-  // 2 cores: 884 s against 492 s), past the goal, so off; 1600 + 800 gained nothing (README). Its
-  // checkpoint is `checkpoint` with ".refine" appended.
-  int refine_iterations = 0;
+  // After the MLPs' fit, a per-frame refinement (not in the paper; 0: none, -1: as many as
+  // `iterations`): per-frame parameters start at the MLPs' trajectory (before the output filter)
+  // and are fitted for this many more iterations at refine_learning_rate with every term kept
+  // (the temporal ones included), its own cosine schedule and convergence rule, no warm-up; the
+  // output filter then applies as without it. A frame's own parameters follow a quick motion that
+  // the MLPs' shared weights hold back; fitted from the registration they need 5x the iterations
+  // to track better than the MLPs, from the MLPs' trajectory they start close. 2400 + 2400 took
+  // the benchmark's mean MPJPE from 0.0499 to 0.0448 m at seed 0, every sequence better; with
+  // the shading term's and the binding's hand-written kernels the walk takes 9 min 34 s on 2
+  // cores with it (README), within the 10-minute goal, so it is on by default. Its checkpoint is
+  // `checkpoint` with ".refine" appended.
+  int refine_iterations = -1;
   // The refinement's learning rate (its per-frame parameters' and, with offsets, theirs), apart
   // from per_frame_learning_rate, which the per-frame baselines take: 1.5e-3 tracked the
   // benchmark's six at a mean MPJPE of 0.0448 m against 3e-3's 0.0453, five of six better or
@@ -312,6 +312,10 @@ struct TrackingResult {
   int refits = 0;                 // whole fits started again by the divergence guard
   bool interrupted = false;       // stop_after reached
 };
+
+// The per-frame refinement's iterations that options ask for: refine_iterations, or with -1
+// as many as the MLPs' fit's (iterations).
+int refine_iterations_of(const TrackerOptions& options);
 
 TrackingResult track(const body::BodyModel& model, const Registration& registration, const Binding& binding,
                      const MatX3f& mesh_vertices, const MatX3i& mesh_faces, const TrackingObservations& observations,

@@ -123,6 +123,7 @@ TrackerOptions quick_options() {
   o.world_heading_weight = 0.0;
   o.output_smoothing_s = 0.0;  // and the output filter
   o.warmup_epochs = 0.0;       // and the landmark warm-up
+  o.refine_iterations = 0;     // and the per-frame refinement
   return o;
 }
 
@@ -445,6 +446,19 @@ TEST(Tracker, PerFrameRefinementStartsAtTheMlpsTrackAndLowersTheirLoss) {
 
 // A refinement that throws the body off its landmarks (a learning rate of 1, ~700x the default's) is
 // not kept: the MLPs' track comes back, and what the refinement ran and cost is still reported.
+// By default the refinement runs as many iterations as the MLPs' fit; a count given is kept.
+TEST(Tracker, TheRefinementRunsAsManyIterationsAsTheMlpsFitUnlessToldOtherwise) {
+  TrackerOptions o;
+  EXPECT_EQ(o.refine_iterations, -1);
+  EXPECT_EQ(refine_iterations_of(o), o.iterations);
+  o.iterations = 40;
+  EXPECT_EQ(refine_iterations_of(o), 40);
+  o.refine_iterations = 0;
+  EXPECT_EQ(refine_iterations_of(o), 0);
+  o.refine_iterations = 25;
+  EXPECT_EQ(refine_iterations_of(o), 25);
+}
+
 TEST(Tracker, ARefinementTheGuardDoesNotKeepReturnsTheMlpsTrackAndReportsItsCost) {
   auto s = make_sequence();
   if (!s) GTEST_SKIP() << "assimp-testmodels not installed";
@@ -547,6 +561,9 @@ TEST(Tracker, ResumingAFitThatConvergedReturnsItWithoutIteratingFurther) {
   if (!s) GTEST_SKIP() << "assimp-testmodels not installed";
   TrackerOptions o = quick_options();
   o.iterations = 400;
+  // A slow fit, whose loss settles as soon as the rule lets it stop (at the default rate the
+  // loss may still move by more than the rule's 0.1% per window at 400).
+  o.learning_rate = 1e-4;
   o.converge_window = 10;
   o.checkpoint_every = 10;
   o.checkpoint = atu::testing::fresh_temp_dir("tracker_converged_resume") / "a.pt";

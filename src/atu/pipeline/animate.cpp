@@ -56,7 +56,8 @@ std::string tracker_settings(const TrackingStageOptions& t) {
                      o.shading_leg_weight, o.landmark_bias_follows_limbs, o.world_spine_keep, o.world_arm_dead_zone,
                      o.shading.occlusion_margin, o.shading.occlusion_step) +
          (o.average_tail > 0 ? fmt::format(" average {:g}", o.average_tail) : std::string()) +
-         (o.refine_iterations > 0 ? fmt::format(" refine {} {:g}", o.refine_iterations, o.refine_learning_rate) : std::string()) +
+         (fit::refine_iterations_of(o) > 0 ? fmt::format(" refine {} {:g}", fit::refine_iterations_of(o), o.refine_learning_rate)
+                                            : std::string()) +
          (t.landmark_mirror ? " mirror" : "");
 }
 

@@ -71,7 +71,8 @@ TEST(TrackingStage, StillVideoTracksAndWritesItsFiles) {
   EXPECT_TRUE(report["landmark_fit"]["poorly_fit_frames"].empty());
   EXPECT_EQ(report["restarts"].get<int>(), 0);
   EXPECT_EQ(report["refits"].get<int>(), 0);
-  EXPECT_EQ(report["refine_iterations"].get<int>(), 0);  // no per-frame refinement unless asked
+  // The per-frame refinement by default: as many iterations as the MLPs' fit, kept.
+  EXPECT_EQ(report["refine_iterations"].get<int>(), 20);
   EXPECT_EQ(report["refine_iterations_rejected"].get<int>(), 0);
   // A still video stays (nearly) still, the 3D-landmark term on (the default): the mesh moves
   // by millimetres at most. Measured 0.045 after 20 steps with the term off (normalised units;

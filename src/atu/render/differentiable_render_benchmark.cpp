@@ -15,6 +15,7 @@
 #include "atu/render/interpolate.h"
 #include "atu/render/project.h"
 #include "atu/render/soft_silhouette.h"
+#include "atu/render/vertex_normals.h"
 
 namespace atu::render {
 namespace {
@@ -92,6 +93,21 @@ void BM_Interpolate64(benchmark::State& state) {
   }
   state.SetLabel(fmt::format("{} batch {} {}x{} C=64 threads={}", scene().name, kBatch, width, height, state.range(0)));
 }
+
+// The shading term's smooth normals: vertex_normals forward and backward (a weighted sum of the
+// normals as the loss), for the batch of 8.
+void BM_VertexNormals(benchmark::State& state) {
+  configure_runtime();
+  at::set_num_threads(static_cast<int>(state.range(0)));
+  const torch::Tensor weights = torch::randn(scene().vertices.sizes());
+  for (auto _ : state) {
+    torch::Tensor v = scene().vertices.clone().requires_grad_(true);
+    (vertex_normals(v, scene().faces) * weights).sum().backward();
+    benchmark::DoNotOptimize(v.grad().data_ptr<float>());
+  }
+  state.SetLabel(fmt::format("{} batch {} threads={}", scene().name, kBatch, state.range(0)));
+}
+BENCHMARK(BM_VertexNormals)->ArgName("threads")->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 
 // The CPU kernel alone, one thread, by instruction set (0 scalar, 1 SSE2, 2 AVX2), pass
 // (0 forward, 1 backward) and pixels (0 all; 1 where the hard silhouette and itself moved

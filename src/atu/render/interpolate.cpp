@@ -1,6 +1,7 @@
 #include "atu/render/interpolate.h"
 
 #include "atu/core/error.h"
+#include "atu/core/parallel.h"
 #include "atu/render/project.h"
 #include "atu/render/rasterize.h"
 
@@ -46,20 +47,27 @@ Interpolated interpolate(const torch::Tensor& vertices, const torch::Tensor& fac
     }
   }
   // Face selection (not differentiable): the z-buffer rasterizer on each image.
+  // One image per thread: a single image's raster (about 2 ms for 30k faces at 192x320) gains
+  // little from more threads, a batch of them gains their number.
   torch::Tensor face_id = torch::empty({batch, height, width}, torch::kInt64);
-  torch::Tensor raster_bary = torch::empty({batch, height, width, 3}, vertices.scalar_type());
+  torch::Tensor raster_bary = torch::empty({batch, height, width, 3}, torch::kFloat32);
   const torch::Tensor v32 = vertices.detach().to(torch::kFloat32).contiguous();
   const torch::Tensor f32 = faces.to(torch::kInt32).contiguous();
   const MatX3i face_matrix = Eigen::Map<const MatX3i>(f32.data_ptr<int>(), faces.size(0), 3);
   RasterOptions options;
   options.near = static_cast<float>(near);
-  for (int64_t b = 0; b < batch; ++b) {
-    const MatX3f v = Eigen::Map<const MatX3f>(v32[b].data_ptr<float>(), nv, 3);
-    const RasterBuffers r = rasterize(v, face_matrix, cameras.size() == 1 ? cameras[0] : cameras[b], options);
-    std::copy(r.face_id.begin(), r.face_id.end(), face_id[b].data_ptr<int64_t>());
-    torch::Tensor bary = torch::from_blob(const_cast<float*>(r.bary.data()), {height, width, 3}, torch::kFloat32);
-    raster_bary[b].copy_(bary);
-  }
+  const float* v_all = v32.data_ptr<float>();
+  int64_t* id_all = face_id.data_ptr<int64_t>();
+  float* bary_all = raster_bary.data_ptr<float>();
+  const int64_t pixels = static_cast<int64_t>(height) * width;
+  parallel_for(0, batch, 1, [&](int64_t b0, int64_t b1) {
+    for (int64_t b = b0; b < b1; ++b) {
+      const MatX3f v = Eigen::Map<const MatX3f>(v_all + b * nv * 3, nv, 3);
+      const RasterBuffers r = rasterize(v, face_matrix, cameras.size() == 1 ? cameras[0] : cameras[b], options);
+      std::copy(r.face_id.begin(), r.face_id.end(), id_all + b * pixels);
+      std::copy(r.bary.begin(), r.bary.end(), bary_all + b * pixels * 3);
+    }
+  });
   const Projected p = project_vertices(vertices, cameras);
   Interpolated out;
   out.image = InterpolateFunction::apply(p.pixels.contiguous(), p.depth.contiguous(), attributes.contiguous(), faces.contiguous(),
