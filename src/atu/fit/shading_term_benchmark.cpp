@@ -11,6 +11,7 @@
 #include <fmt/format.h>
 
 #include "atu/body/default_body.h"
+#include "atu/core/parallel.h"
 #include "atu/core/runtime.h"
 #include "atu/fit/shading_term.h"
 #include "atu/geometry/normalize.h"
@@ -61,6 +62,7 @@ const Scene& scene() {
 void BM_ShadingTerm(benchmark::State& state) {
   configure_runtime();
   at::set_num_threads(1);
+  set_num_threads(1);  // atu's own pool too: the rasters run one image per thread
   ShadingTermOptions options;
   options.occlusion_margin = static_cast<double>(state.range(0)) / kHeight;
   const LambertRender video = render_lambert(scene().observed, scene().faces, scene().camera, kHeight, kWidth, options);
