@@ -37,7 +37,8 @@ torch::Tensor pixel_sides(const torch::Tensor& in_cam, const torch::Tensor& face
       const float* p2 = vb + c[2] * 3;
       const float a[3] = {p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]};
       const float b[3] = {p2[0] - p0[0], p2[1] - p0[1], p2[2] - p0[2]};
-      const float n[3] = {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+      float n[3];
+      render::kernels::cross3(a, b, n);
       face_side[i] = n[0] * p0[0] + n[1] * p0[1] + n[2] * p0[2] > 0 ? -1.0f : 1.0f;
     }
   });
