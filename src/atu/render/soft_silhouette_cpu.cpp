@@ -11,8 +11,10 @@
 // Both passes leave out the (face, band of rows) pairs that reach no pixel they must visit:
 // the backward's are the pixels with a gradient that are not saturated (inside a body most
 // pixels are), the forward's those the caller asks for (all, unless `needed` says). A tile map
-// per image (8 x 8 pixels, a prefix count per band of rows) answers for a face's box in O(1).
-// What is left out would have added exactly nothing, so the results are the same to the bit.
+// per image (8 x 8 pixels, a prefix count per band of rows) answers for a face's box in O(1),
+// and per row the next and last such pixel leave out a face's rows with none and cut the
+// forward's spans to them. What is left out would have added exactly nothing, so the results
+// are the same to the bit.
 #include <ATen/Parallel.h>
 
 #include <algorithm>
@@ -58,11 +60,13 @@ inline Nearest<T> signed_distance(const Face2<T>& f, T px, T py) {
   return n;
 }
 
-// The 8 x 8 tiles of each image that hold a pixel the pass must visit (no prefix: every tile).
+// The 8 x 8 tiles of each image that hold a pixel the pass must visit (no prefix: every tile),
+// and per row where those pixels are (BandOfRows::next_live, last_live).
 struct LiveTiles {
   static constexpr int kTile = 8;  // columns per tile; rows per tile = kBandRows
   int tiles_x = 0;
   std::vector<std::vector<int32_t>> prefix;  // per image: per band, tiles_x + 1 running counts
+  std::vector<std::vector<int32_t>> next, last;  // per image (H,W)
 
   // Whether band `band_index` of image b has a live tile among the columns [x0, x1].
   bool any(int64_t b, int band_index, int x0, int x1) const {
@@ -80,16 +84,34 @@ LiveTiles live_tiles(int64_t batch, int height, int width, const Live& live) {
   const int bands = (height + kBandRows - 1) / kBandRows;
   t.tiles_x = (width + LiveTiles::kTile - 1) / LiveTiles::kTile;
   t.prefix.resize(static_cast<size_t>(batch));
+  t.next.resize(static_cast<size_t>(batch));
+  t.last.resize(static_cast<size_t>(batch));
   at::parallel_for(0, batch, 1, [&](int64_t b0, int64_t b1) {
     std::vector<char> tile(static_cast<size_t>(t.tiles_x));
     for (int64_t b = b0; b < b1; ++b) {
       auto& prefix = t.prefix[static_cast<size_t>(b)];
+      auto& next = t.next[static_cast<size_t>(b)];
+      auto& last = t.last[static_cast<size_t>(b)];
       prefix.assign(static_cast<size_t>(bands) * (t.tiles_x + 1), 0);
+      next.resize(static_cast<size_t>(height) * width);
+      last.resize(static_cast<size_t>(height) * width);
       for (int band_index = 0; band_index < bands; ++band_index) {
         std::fill(tile.begin(), tile.end(), 0);
         for (int y = band_index * kBandRows; y < std::min(height, (band_index + 1) * kBandRows); ++y) {
+          int32_t* next_row = next.data() + static_cast<int64_t>(y) * width;
+          int32_t* last_row = last.data() + static_cast<int64_t>(y) * width;
+          int32_t seen = -1;
           for (int x = 0; x < width; ++x) {
-            if (live(b, y, x)) tile[static_cast<size_t>(x / LiveTiles::kTile)] = 1;
+            if (live(b, y, x)) {
+              tile[static_cast<size_t>(x / LiveTiles::kTile)] = 1;
+              seen = x;
+            }
+            last_row[x] = seen;
+          }
+          seen = width;
+          for (int x = width - 1; x >= 0; --x) {
+            if (last_row[x] == x) seen = x;
+            next_row[x] = seen;
           }
         }
         int32_t* row = prefix.data() + static_cast<int64_t>(band_index) * (t.tiles_x + 1);
@@ -242,16 +264,20 @@ Simd usable_simd(Simd wanted, int width) {
 }
 
 // Calls work(b, unit) for every (image b, band of rows), in parallel: one thread per unit.
+// narrow: whether the units may cut spans to the live pixels (BandOfRows).
 template <typename T, typename Work>
-void for_each_band(const Setup<T>& s, int64_t batch, int height, int width, T band2, T inv_sigma, const Work& work) {
+void for_each_band(const Setup<T>& s, const LiveTiles& live, bool narrow, int64_t batch, int height, int width, T band2,
+                   T inv_sigma, const Work& work) {
   at::parallel_for(0, batch * s.bands, 1, [&](int64_t w0, int64_t w1) {
     for (int64_t unit = w0; unit < w1; ++unit) {
       const int64_t b = unit / s.bands;
       const int band_index = static_cast<int>(unit % s.bands);
       const int64_t first = s.offsets[b][band_index];
       const int row0 = band_index * kBandRows, row1 = std::min(height, row0 + kBandRows);
+      const bool rows = !live.next.empty();
       work(b, BandOfRows<T>{s.faces[b].data(), s.items[b].data() + first, s.offsets[b][band_index + 1] - first, row0, row1,
-                            width, s.band, band2, inv_sigma});
+                            width, s.band, band2, inv_sigma, rows ? live.next[static_cast<size_t>(b)].data() : nullptr,
+                            rows ? live.last[static_cast<size_t>(b)].data() : nullptr, narrow});
     }
   });
 }
@@ -326,7 +352,7 @@ std::vector<torch::Tensor> soft_silhouette_forward_cpu(const torch::Tensor& pixe
     T* k = keep.data_ptr<T>();
     const T inv_sigma = static_cast<T>(1.0 / sigma);
     const Simd use = usable_simd<T>(simd, width);
-    for_each_band<T>(s, batch, height, width, band2, inv_sigma, [&](int64_t b, const BandOfRows<T>& unit) {
+    for_each_band<T>(s, live, true, batch, height, width, band2, inv_sigma, [&](int64_t b, const BandOfRows<T>& unit) {
       T* keep_image = k + b * image;
       if (forward_band_simd(use, unit, keep_image)) return;
       for_each_span_in_band(unit, [&](int y, const Face2<T>& f, int x0, int x1) {
@@ -361,7 +387,7 @@ torch::Tensor soft_silhouette_backward_cpu(const torch::Tensor& grad_alpha, cons
     const Simd use = usable_simd<T>(simd, width);
     // One gradient buffer per thread: faces of different bands share vertices.
     std::vector<std::vector<T>> partial(static_cast<size_t>(at::get_num_threads()));
-    for_each_band<T>(s, batch, height, width, band2, inv_sigma, [&](int64_t b, const BandOfRows<T>& unit) {
+    for_each_band<T>(s, live, false, batch, height, width, band2, inv_sigma, [&](int64_t b, const BandOfRows<T>& unit) {
       auto& buffer = partial[static_cast<size_t>(at::get_thread_num())];
       if (buffer.empty()) buffer.assign(static_cast<size_t>(batch * nv * 2), T(0));
       T* grad_image = buffer.data() + b * nv * 2;

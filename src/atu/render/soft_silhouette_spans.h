@@ -45,6 +45,12 @@ constexpr T kSaturated = T(1e-6);
 // One unit of the kernels' parallel work: a band of rows of one image. `faces` are the image's
 // faces, `items` the indices of the `count` faces that reach rows [row0, row1) of an image
 // `width` pixels wide; band is the blur band's radius in pixels, band2 its square.
+// next_live / last_live (H,W) of the image, or null where every pixel is to be visited: per
+// pixel the column of the first pixel at or after it (width if none) and of the last at or
+// before it (-1 if none) on its row that the pass must visit. A row span with none is left out;
+// with `narrow` a span is also cut to its first and last such pixel (the forward pass, whose
+// pixels do not depend on which lane they are in; the backward's lane sums do, so it only
+// leaves spans out).
 template <typename T>
 struct BandOfRows {
   const Face2<T>* faces;
@@ -52,6 +58,9 @@ struct BandOfRows {
   int64_t count;
   int row0, row1, width;
   T band, band2, inv_sigma;
+  const int32_t* next_live;
+  const int32_t* last_live;
+  bool narrow;
 };
 
 namespace {
@@ -88,20 +97,32 @@ inline void strip_extent(const Face2<T>& f, T y0, T y1, T& lo, T& hi) {
   }
 }
 
-// Calls span(y, x0, x1) for every row of [row0, row1) where some pixel of [x0, x1] may lie
-// within `band` pixels of the face.
+// Calls span(y, x0, x1) for every row of the band where some pixel of [x0, x1] may lie within
+// the blur band of the face and is one the pass must visit (BandOfRows::next_live).
 template <typename T, typename Span>
-inline void for_each_row_span(const Face2<T>& f, int row0, int row1, T band, const Span& span) {
-  const int y0 = std::max(f.y0, row0), y1 = std::min(f.y1, row1 - 1);
+inline void for_each_row_span(const Face2<T>& f, const BandOfRows<T>& b, const Span& span) {
+  const int y0 = std::max(f.y0, b.row0), y1 = std::min(f.y1, b.row1 - 1);
   for (int y = y0; y <= y1; ++y) {
+    const int64_t row = static_cast<int64_t>(y) * b.width;
+    // No pixel to visit anywhere in the face's box on this row: nothing to compute.
+    if (b.next_live && b.next_live[row + f.x0] > f.x1) continue;
     const T py = y + T(0.5);
     // Only pixels within the band of the triangle's part near this row can qualify.
     T lo, hi;
-    strip_extent(f, py - band, py + band, lo, hi);
+    strip_extent(f, py - b.band, py + b.band, lo, hi);
     if (lo > hi) continue;
-    const int x0 = std::max(f.x0, static_cast<int>(std::ceil(lo - band - T(0.5))));
-    const int x1 = std::min(f.x1, static_cast<int>(std::floor(hi + band - T(0.5))));
-    if (x0 <= x1) span(y, x0, x1);
+    int x0 = std::max(f.x0, static_cast<int>(std::ceil(lo - b.band - T(0.5))));
+    int x1 = std::min(f.x1, static_cast<int>(std::floor(hi + b.band - T(0.5))));
+    if (x0 > x1) continue;
+    if (b.next_live) {
+      const int first = b.next_live[row + x0];
+      if (first > x1) continue;
+      if (b.narrow) {
+        x0 = first;
+        x1 = b.last_live[row + x1];
+      }
+    }
+    span(y, x0, x1);
   }
 }
 
@@ -110,7 +131,7 @@ template <typename T, typename Span>
 inline void for_each_span_in_band(const BandOfRows<T>& b, const Span& span) {
   for (int64_t i = 0; i < b.count; ++i) {
     const Face2<T>& f = b.faces[b.items[i]];
-    for_each_row_span(f, b.row0, b.row1, b.band, [&](int y, int x0, int x1) { span(y, f, x0, x1); });
+    for_each_row_span(f, b, [&](int y, int x0, int x1) { span(y, f, x0, x1); });
   }
 }
 
@@ -316,10 +337,13 @@ inline void backward_band_lanes(const BandOfRows<float>& b, const float* grad_im
     for (auto& edge : sums.sum) {
       for (auto& component : edge) component = L::zero();
     }
-    for_each_row_span(f, b.row0, b.row1, b.band, [&](int y, int x0, int x1) {
+    bool visited = false;
+    for_each_row_span(f, b, [&](int y, int x0, int x1) {
       const int64_t row = static_cast<int64_t>(y) * b.width;
       backward_span_lanes<L>(grad_image_alpha + row, keep_image + row, sums, f, y, x0, x1, b.width, b.band2, b.inv_sigma);
+      visited = true;
     });
+    if (!visited) continue;  // its sums are zeros
     for (int e = 0; e < 3; ++e) {
       const auto* s = sums.sum[e];
       add_edge(grad_vertices, f, e, L::sum(s[0]), L::sum(s[1]), L::sum(s[2]), L::sum(s[3]));
