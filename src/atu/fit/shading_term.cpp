@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cstdint>
 #include <cmath>
+#include <cstdlib>
+#include <string>
 #include <vector>
 
 #include "atu/body/joint_names.h"
@@ -51,7 +53,148 @@ torch::Tensor pixel_sides(const torch::Tensor& in_cam, const torch::Tensor& face
   return side.to(in_cam.scalar_type());
 }
 
+constexpr double kMinNormalLength = 1e-8;  // the expression's clamp_min
+
+using torch::autograd::AutogradContext;
+using torch::autograd::tensor_list;
+
+// Whether libtorch's norm kernel sums squares with fused multiply-adds: its AVX2 and AVX-512
+// kernels are built with FMA, and it runs them where the CPU has AVX2 unless
+// ATEN_CPU_CAPABILITY=default asks for its plain ones.
+bool libtorch_norm_is_fused() {
+  static const bool fused = [] {
+    const char* capability = std::getenv("ATEN_CPU_CAPABILITY");
+    if (capability && std::string(capability) == "default") return false;
+#if defined(__x86_64__) || defined(__i386__)
+    return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+#else
+    return false;
+#endif
+  }();
+  return fused;
+}
+
+// Per pixel, the libtorch expression's steps in its order (lambert_intensity in the header):
+// dot = n.light summed left to right, |n|^2 as libtorch's norm kernel sums it (fused
+// multiply-adds or not, libtorch_norm_is_fused), num = side dot, q = num / max(|n|, 1e-8),
+// lambert = max(q, 0), grey = (albedo ((1 - ambient) lambert + ambient)) covered. NaN passes
+// through the clamps as it does through libtorch's.
+template <typename T>
+struct LambertPixel {
+  T norm, clamped, num, lambert;
+  LambertPixel(const T* n, T side, const T* l, bool fused) {
+    const T dot = n[0] * l[0] + n[1] * l[1] + n[2] * l[2];
+    norm = std::sqrt(fused ? std::fma(n[2], n[2], std::fma(n[1], n[1], n[0] * n[0])) : n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    clamped = std::isnan(norm) ? norm : std::max(norm, static_cast<T>(kMinNormalLength));
+    num = side * dot;
+    const T q = num / clamped;
+    lambert = std::isnan(q) ? q : std::max(q, T(0));
+  }
+};
+
+template <typename T>
+bool finite_normal(const T* n) {
+  return std::isfinite(n[0]) && std::isfinite(n[1]) && std::isfinite(n[2]);
+}
+
+// The shading constants as the expression's scalars reach a tensor of type T: albedo, ambient
+// and 1 - ambient (that one computed in float, as ShadeOptions holds them).
+template <typename T>
+struct LambertConstants {
+  T albedo, ambient, lit;
+  explicit LambertConstants(const torch::Tensor& shade)  // (2) float32: albedo, ambient
+      : albedo(shade[0].item<float>()), ambient(shade[1].item<float>()), lit(1 - shade[1].item<float>()) {}
+};
+
+class LambertFunction : public torch::autograd::Function<LambertFunction> {
+ public:
+  // light (3) of the image's type; shade (2) float32: albedo, ambient.
+  static torch::Tensor forward(AutogradContext* ctx, const torch::Tensor& image, const torch::Tensor& side,
+                               const torch::Tensor& covered, const torch::Tensor& light, const torch::Tensor& shade) {
+    const int64_t C = image.size(3), pixels = side.numel();
+    torch::Tensor out = torch::empty(side.sizes(), image.options());
+    AT_DISPATCH_FLOATING_TYPES(image.scalar_type(), "lambert_intensity", [&] {
+      using T = scalar_t;
+      const T* n = image.data_ptr<T>();
+      const T* s = side.data_ptr<T>();
+      const bool* c = covered.data_ptr<bool>();
+      const T* l = light.data_ptr<T>();
+      const LambertConstants<T> k(shade);
+      const bool fused = libtorch_norm_is_fused();
+      T* o = out.data_ptr<T>();
+      at::parallel_for(0, pixels, 16384, [&](int64_t i0, int64_t i1) {
+        for (int64_t i = i0; i < i1; ++i) {
+          if (!c[i] && finite_normal(n + i * C)) {
+            o[i] = T(0);  // what the expression gives there: a finite grey times 0
+            continue;
+          }
+          const LambertPixel<T> p(n + i * C, s[i], l, fused);
+          o[i] = (k.albedo * (p.lambert * k.lit + k.ambient)) * (c[i] ? T(1) : T(0));
+        }
+      });
+    });
+    ctx->save_for_backward({image, side, covered, light, shade});
+    return out;
+  }
+
+  // The expression's backward passes, step by step: relu passes where lambert > 0, the division
+  // gives g / clamped to num and -g (num / clamped) / clamped to the clamp, which passes where
+  // |n| >= 1e-8, and |n| gives g (n / |n|) (0 where |n| = 0).
+  static tensor_list backward(AutogradContext* ctx, tensor_list grad_outputs) {
+    const auto saved = ctx->get_saved_variables();
+    const torch::Tensor &image = saved[0], &side = saved[1], &covered = saved[2], &light = saved[3], &shade = saved[4];
+    const torch::Tensor grad = grad_outputs[0].to(image.scalar_type()).contiguous();
+    const int64_t C = image.size(3), pixels = side.numel();
+    torch::Tensor grad_image = torch::zeros_like(image);
+    AT_DISPATCH_FLOATING_TYPES(image.scalar_type(), "lambert_intensity_backward", [&] {
+      using T = scalar_t;
+      const T* n = image.data_ptr<T>();
+      const T* s = side.data_ptr<T>();
+      const bool* c = covered.data_ptr<bool>();
+      const T* l = light.data_ptr<T>();
+      const T* g = grad.data_ptr<T>();
+      const LambertConstants<T> k(shade);
+      const bool fused = libtorch_norm_is_fused();
+      T* gi = grad_image.data_ptr<T>();
+      at::parallel_for(0, pixels, 16384, [&](int64_t i0, int64_t i1) {
+        for (int64_t i = i0; i < i1; ++i) {
+          const T* ni = n + i * C;
+          // The expression's gradient there is a finite value times 0 at every step: zero
+          // (up to its sign, which no later sum or product can tell).
+          if (!c[i] && std::isfinite(g[i]) && finite_normal(ni)) continue;
+          const LambertPixel<T> p(ni, s[i], l, fused);
+          const T g_lambert = ((g[i] * (c[i] ? T(1) : T(0))) * k.albedo) * k.lit;
+          const T g_q = p.lambert > 0 ? g_lambert : T(0);
+          const T g_num = g_q / p.clamped;
+          const T g_clamped = -g_q * ((p.num / p.clamped) / p.clamped);
+          const T g_norm = p.norm >= static_cast<T>(kMinNormalLength) ? g_clamped : T(0);
+          const T g_dot = g_num * s[i];
+          T* go = gi + i * C;
+          for (int j = 0; j < 3; ++j) go[j] = g_dot * l[j] + g_norm * (p.norm == 0 ? T(0) : ni[j] / p.norm);
+        }
+      });
+    });
+    return {grad_image, torch::Tensor(), torch::Tensor(), torch::Tensor(), torch::Tensor()};
+  }
+};
+
 }  // namespace
+
+torch::Tensor lambert_intensity(const torch::Tensor& image, const torch::Tensor& side, const torch::Tensor& covered,
+                                const Eigen::Vector3f& light, float albedo, float ambient) {
+  const bool floating = image.scalar_type() == torch::kFloat32 || image.scalar_type() == torch::kFloat64;
+  if (image.dim() != 4 || image.size(3) < 3 || !floating || side.dim() != 3 || image.sizes().slice(0, 3) != side.sizes() ||
+      side.scalar_type() != image.scalar_type() || covered.sizes() != side.sizes() || covered.scalar_type() != torch::kBool) {
+    fail(ErrorCode::kBadValue, "tracking", "",
+         "the Lambert grey needs image (B,h,w,C>=3) and side (B,h,w) of one floating type and covered (B,h,w) bool, not {}, "
+         "{} and {}",
+         c10::str(image.sizes()), c10::str(side.sizes()), c10::str(covered.sizes()));
+  }
+  if (image.is_cuda()) fail(ErrorCode::kUnsupported, "tracking", "", "the Lambert grey has no CUDA kernel in this build");
+  const torch::Tensor l = torch::tensor({light.x(), light.y(), light.z()}).to(image.scalar_type());
+  const torch::Tensor shade = torch::tensor({albedo, ambient});
+  return LambertFunction::apply(image.contiguous(), side.contiguous(), covered.contiguous(), l, shade);
+}
 
 LambertRender render_lambert(const torch::Tensor& vertices, const torch::Tensor& faces, const render::Camera& camera,
                              int height, int width, const ShadingTermOptions& options,
@@ -73,12 +216,8 @@ LambertRender render_lambert(const torch::Tensor& vertices, const torch::Tensor&
   const torch::Tensor attributes = channels.size() == 1 ? normals_in_cam : torch::cat(channels, -1);
   const render::Interpolated r = render::interpolate(vertices, faces, {camera}, height, width, attributes);
   const torch::Tensor side = pixel_sides(in_cam, faces.contiguous(), r.face_id);  // (B,h,w)
-  const Eigen::Vector3f l = shade.light_in_cam.normalized();
-  const torch::Tensor light = torch::tensor({l.x(), l.y(), l.z()}).to(vertices.scalar_type());
-  const torch::Tensor n = channels.size() == 1 ? r.image : r.image.slice(-1, 0, 3);  // (B,h,w,3)
-  const torch::Tensor lambert = torch::relu(side * (n * light).sum(-1) / n.norm(2, -1).clamp_min(1e-8));
-  const torch::Tensor covered = r.mask.to(vertices.scalar_type());
-  LambertRender out{shade.albedo * (shade.ambient + (1 - shade.ambient) * lambert) * covered, r.mask, {}};
+  LambertRender out{
+      lambert_intensity(r.image, side, r.mask, shade.light_in_cam.normalized(), shade.albedo, shade.ambient), r.mask, {}};
   if (weighted) out.weight = r.image.select(-1, 3).detach();
   if (occluding) {
     // Whole pixels; the 1e-6 keeps a margin meant as k pixels at this size (k / height) from

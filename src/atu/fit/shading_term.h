@@ -52,6 +52,17 @@ LambertRender render_lambert(const torch::Tensor& vertices, const torch::Tensor&
                              int height, int width, const ShadingTermOptions& options,
                              const torch::Tensor& vertex_weight = {});
 
+// The Lambert grey of interpolated normals, render_lambert's last stage as one autograd
+// function over a CPU loop: albedo (ambient + (1 - ambient) relu(side n.light / |n|)) where
+// covered, 0 elsewhere. image (B,h,w,C) float32/float64 with C >= 3, its first 3 channels the
+// normals (not unit; |n| clamped at 1e-8); side (B,h,w) of its type (+-1, which side of its
+// face a pixel sees); covered (B,h,w) bool; light (3) unit. Returns (B,h,w); the gradient
+// reaches the image's first 3 channels. It computes what the libtorch expression of it does,
+// in its order (the test's reference), at a fraction of its cost: that expression made and
+// kept ten (B,h,w) tensors for its backward pass at every step of the tracker.
+torch::Tensor lambert_intensity(const torch::Tensor& image, const torch::Tensor& side, const torch::Tensor& covered,
+                                const Eigen::Vector3f& light, float albedo, float ambient);
+
 // 0 within margin pixels (a square of side 2 margin + 1, margin rounded down) of an occlusion
 // edge, 1 elsewhere:
 // (B,h,w) float32 of depth (B,h,w) float32, the camera-space depth of covered pixels, and

@@ -219,6 +219,60 @@ TEST(ShadingTerm, OcclusionEdgesMatchTheLibtorchReference) {
   EXPECT_THROW(occlusion_edge_weight(depth, covered.slice(1, 1), 1, 0.05), Error);
 }
 
+// The libtorch expression lambert_intensity replaces (render_lambert's before it).
+torch::Tensor reference_lambert(const torch::Tensor& image, const torch::Tensor& side, const torch::Tensor& covered,
+                                const Eigen::Vector3f& l, float albedo, float ambient) {
+  const torch::Tensor light = torch::tensor({l.x(), l.y(), l.z()}).to(image.scalar_type());
+  const torch::Tensor n = image.slice(-1, 0, 3);
+  const torch::Tensor lambert = torch::relu(side * (n * light).sum(-1) / n.norm(2, -1).clamp_min(1e-8));
+  return albedo * (ambient + (1 - ambient) * lambert) * covered.to(image.scalar_type());
+}
+
+// Equal to the last bit, forward and backward, in float32 and float64: random normals of any
+// length (some zero, some tiny), both sides, a third of the pixels empty, a fourth channel
+// that gets no gradient.
+TEST(ShadingTerm, LambertGreyMatchesTheLibtorchReference) {
+  const Eigen::Vector3f light = Eigen::Vector3f(-0.35f, -0.45f, -1.0f).normalized();
+  for (const auto dtype : {torch::kFloat32, torch::kFloat64}) {
+    torch::manual_seed(5);
+    torch::Tensor image = torch::randn({3, 17, 29, 4}, dtype) * torch::rand({3, 17, 29, 1}, dtype).pow(4);
+    image.select(-1, 0).index_put_({0, 0}, 0.0);
+    image.index_put_({1, 2, 3}, 0.0);
+    image.index_put_({1, 2, 4}, 1e-9);
+    const torch::Tensor side = torch::where(torch::rand({3, 17, 29}) > 0.5, 1.0, -1.0).to(dtype);
+    const torch::Tensor covered = torch::rand({3, 17, 29}) > 0.33;
+    const torch::Tensor weights = torch::randn({3, 17, 29}, dtype);
+    const torch::Tensor a = image.clone().requires_grad_(true), b = image.clone().requires_grad_(true);
+    const torch::Tensor fast = lambert_intensity(a, side, covered, light, 0.8f, 0.25f);
+    const torch::Tensor slow = reference_lambert(b, side, covered, light, 0.8f, 0.25f);
+    EXPECT_TRUE(torch::equal(fast, slow)) << dtype << " " << (fast - slow).abs().max().item<double>();
+    (fast * weights).sum().backward();
+    (slow * weights).sum().backward();
+    EXPECT_TRUE(torch::equal(a.grad(), b.grad())) << dtype << " " << (a.grad() - b.grad()).abs().max().item<double>();
+    EXPECT_TRUE(torch::all(a.grad().select(-1, 3) == 0).item<bool>());
+  }
+  const torch::Tensor image = torch::rand({1, 4, 5, 3});
+  EXPECT_THROW(lambert_intensity(image, torch::ones({1, 4, 4}), torch::ones({1, 4, 5}, torch::kBool), {0, 0, 1}, 1, 0), Error);
+  EXPECT_THROW(lambert_intensity(image.slice(-1, 0, 2), torch::ones({1, 4, 5}), torch::ones({1, 4, 5}, torch::kBool), {0, 0, 1}, 1, 0),
+               Error);
+  EXPECT_THROW(lambert_intensity(image, torch::ones({1, 4, 5}), torch::ones({1, 4, 5}), {0, 0, 1}, 1, 0), Error);
+}
+
+TEST(ShadingTerm, LambertGreyGradientMatchesFiniteDifferences) {
+  torch::manual_seed(6);
+  // Normals away from the kinks (relu at 0, the clamp): lengths 0.5 to 1.5, lit from the front.
+  torch::Tensor image = torch::randn({2, 3, 4, 3}, torch::kFloat64);
+  image = image / image.norm(2, -1, true) * (0.5 + torch::rand({2, 3, 4, 1}, torch::kFloat64));
+  image.select(-1, 2).abs_().neg_();
+  const torch::Tensor side = torch::ones({2, 3, 4}, torch::kFloat64);
+  const torch::Tensor covered = torch::rand({2, 3, 4}) > 0.2;
+  const torch::Tensor weights = torch::randn({2, 3, 4}, torch::kFloat64);
+  const Eigen::Vector3f light = Eigen::Vector3f(-0.35f, -0.45f, -1.0f).normalized();
+  expect_gradient_matches_finite_differences(
+      [&](const torch::Tensor& x) { return (lambert_intensity(x, side, covered, light, 0.8f, 0.25f) * weights).sum(); },
+      image.requires_grad_(true));
+}
+
 // A small box in front of a large one: the render's weight is 0 around the small box's outline
 // inside the large one and 1 elsewhere, times the vertex weights; the intensity is unchanged.
 TEST(ShadingTerm, RenderLeavesOutTheOcclusionEdgesAndKeepsTheVertexWeights) {
