@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "atu/body/default_body.h"
+#include "atu/core/parallel.h"
 #include "atu/core/runtime.h"
 #include "atu/core/testing.h"
 #include "atu/geometry/clean_mesh.h"
@@ -60,9 +61,15 @@ const Scene& scene() {
   return s;
 }
 
+// Both pools to n threads: libtorch's, and atu's, on which the interpolation's rasters run.
+void use_threads(int n) {
+  at::set_num_threads(n);
+  set_num_threads(n);
+}
+
 void BM_SoftSilhouette(benchmark::State& state) {
   configure_runtime();
-  at::set_num_threads(static_cast<int>(state.range(0)));
+  use_threads(static_cast<int>(state.range(0)));
   SoftSilhouetteOptions options;
   options.sigma = static_cast<double>(state.range(1)) / 10.0;
   for (auto _ : state) {
@@ -77,7 +84,7 @@ void BM_SoftSilhouette(benchmark::State& state) {
 
 void BM_Interpolate64(benchmark::State& state) {
   configure_runtime();
-  at::set_num_threads(static_cast<int>(state.range(0)));
+  use_threads(static_cast<int>(state.range(0)));
   const int64_t height = kHeight / state.range(1), width = kWidth / state.range(1);
   std::vector<Camera> cameras;
   for (const Camera& c : scene().cameras) cameras.push_back(c.resized(static_cast<int>(width), static_cast<int>(height)));
@@ -98,7 +105,7 @@ void BM_Interpolate64(benchmark::State& state) {
 // normals as the loss), for the batch of 8.
 void BM_VertexNormals(benchmark::State& state) {
   configure_runtime();
-  at::set_num_threads(static_cast<int>(state.range(0)));
+  use_threads(static_cast<int>(state.range(0)));
   const torch::Tensor weights = torch::randn(scene().vertices.sizes());
   for (auto _ : state) {
     torch::Tensor v = scene().vertices.clone().requires_grad_(true);
@@ -114,7 +121,7 @@ BENCHMARK(BM_VertexNormals)->ArgName("threads")->Arg(1)->Arg(2)->Unit(benchmark:
 // 2 px sideways differ, as the tracker's debiased term asks for), at sigma = 3.7 px^2.
 void BM_SoftSilhouetteKernel(benchmark::State& state) {
   configure_runtime();
-  at::set_num_threads(1);
+  use_threads(1);
   const auto simd = static_cast<kernels::Simd>(state.range(0));
   if (simd == kernels::Simd::kAvx2 && kernels::widest_simd() != kernels::Simd::kAvx2) {
     state.SkipWithError("this CPU has no AVX2");
