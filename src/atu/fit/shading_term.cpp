@@ -60,7 +60,8 @@ using torch::autograd::tensor_list;
 
 // Whether libtorch's norm kernel sums squares with fused multiply-adds: its AVX2 and AVX-512
 // kernels are built with FMA, and it runs them where the CPU has AVX2 unless
-// ATEN_CPU_CAPABILITY=default asks for its plain ones.
+// ATEN_CPU_CAPABILITY=default asks for its plain ones. (Its own answer,
+// at::native::get_cpu_capability, is not exported by libtorch_cpu.so 1.13.)
 bool libtorch_norm_is_fused() {
   static const bool fused = [] {
     const char* capability = std::getenv("ATEN_CPU_CAPABILITY");
@@ -102,15 +103,14 @@ bool finite_normal(const T* n) {
 template <typename T>
 struct LambertConstants {
   T albedo, ambient, lit;
-  explicit LambertConstants(const torch::Tensor& shade)  // (2) float32: albedo, ambient
-      : albedo(shade[0].item<float>()), ambient(shade[1].item<float>()), lit(1 - shade[1].item<float>()) {}
+  LambertConstants(float albedo_, float ambient_) : albedo(albedo_), ambient(ambient_), lit(1 - ambient_) {}
 };
 
 class LambertFunction : public torch::autograd::Function<LambertFunction> {
  public:
-  // light (3) of the image's type; shade (2) float32: albedo, ambient.
+  // light (3) of the image's type.
   static torch::Tensor forward(AutogradContext* ctx, const torch::Tensor& image, const torch::Tensor& side,
-                               const torch::Tensor& covered, const torch::Tensor& light, const torch::Tensor& shade) {
+                               const torch::Tensor& covered, const torch::Tensor& light, double albedo, double ambient) {
     const int64_t C = image.size(3), pixels = side.numel();
     torch::Tensor out = torch::empty(side.sizes(), image.options());
     AT_DISPATCH_FLOATING_TYPES(image.scalar_type(), "lambert_intensity", [&] {
@@ -119,7 +119,7 @@ class LambertFunction : public torch::autograd::Function<LambertFunction> {
       const T* s = side.data_ptr<T>();
       const bool* c = covered.data_ptr<bool>();
       const T* l = light.data_ptr<T>();
-      const LambertConstants<T> k(shade);
+      const LambertConstants<T> k(static_cast<float>(albedo), static_cast<float>(ambient));
       const bool fused = libtorch_norm_is_fused();
       T* o = out.data_ptr<T>();
       at::parallel_for(0, pixels, 16384, [&](int64_t i0, int64_t i1) {
@@ -133,7 +133,9 @@ class LambertFunction : public torch::autograd::Function<LambertFunction> {
         }
       });
     });
-    ctx->save_for_backward({image, side, covered, light, shade});
+    ctx->save_for_backward({image, side, covered, light});
+    ctx->saved_data["albedo"] = albedo;
+    ctx->saved_data["ambient"] = ambient;
     return out;
   }
 
@@ -142,7 +144,9 @@ class LambertFunction : public torch::autograd::Function<LambertFunction> {
   // |n| >= 1e-8, and |n| gives g (n / |n|) (0 where |n| = 0).
   static tensor_list backward(AutogradContext* ctx, tensor_list grad_outputs) {
     const auto saved = ctx->get_saved_variables();
-    const torch::Tensor &image = saved[0], &side = saved[1], &covered = saved[2], &light = saved[3], &shade = saved[4];
+    const torch::Tensor &image = saved[0], &side = saved[1], &covered = saved[2], &light = saved[3];
+    const auto albedo = static_cast<float>(ctx->saved_data["albedo"].toDouble());
+    const auto ambient = static_cast<float>(ctx->saved_data["ambient"].toDouble());
     const torch::Tensor grad = grad_outputs[0].to(image.scalar_type()).contiguous();
     const int64_t C = image.size(3), pixels = side.numel();
     torch::Tensor grad_image = torch::zeros_like(image);
@@ -153,7 +157,7 @@ class LambertFunction : public torch::autograd::Function<LambertFunction> {
       const bool* c = covered.data_ptr<bool>();
       const T* l = light.data_ptr<T>();
       const T* g = grad.data_ptr<T>();
-      const LambertConstants<T> k(shade);
+      const LambertConstants<T> k(albedo, ambient);
       const bool fused = libtorch_norm_is_fused();
       T* gi = grad_image.data_ptr<T>();
       at::parallel_for(0, pixels, 16384, [&](int64_t i0, int64_t i1) {
@@ -174,7 +178,7 @@ class LambertFunction : public torch::autograd::Function<LambertFunction> {
         }
       });
     });
-    return {grad_image, torch::Tensor(), torch::Tensor(), torch::Tensor(), torch::Tensor()};
+    return {grad_image, torch::Tensor(), torch::Tensor(), torch::Tensor(), torch::Tensor(), torch::Tensor()};
   }
 };
 
@@ -192,8 +196,8 @@ torch::Tensor lambert_intensity(const torch::Tensor& image, const torch::Tensor&
   }
   if (image.is_cuda()) fail(ErrorCode::kUnsupported, "tracking", "", "the Lambert grey has no CUDA kernel in this build");
   const torch::Tensor l = torch::tensor({light.x(), light.y(), light.z()}).to(image.scalar_type());
-  const torch::Tensor shade = torch::tensor({albedo, ambient});
-  return LambertFunction::apply(image.contiguous(), side.contiguous(), covered.contiguous(), l, shade);
+  return LambertFunction::apply(image.contiguous(), side.contiguous(), covered.contiguous(), l, static_cast<double>(albedo),
+                                static_cast<double>(ambient));
 }
 
 LambertRender render_lambert(const torch::Tensor& vertices, const torch::Tensor& faces, const render::Camera& camera,
